@@ -1,0 +1,23 @@
+"""loopdyn: dynamics of parallel robots and closed-loop mechanisms (homogeneous
+transformations, redundant coordinates, Kane's method)."""
+from . import examples
+from .compile import NumericModel, compile
+from .derive import ConstraintReport, SymbolicModel, derive
+from .errors import (AssemblyError, LoopdynError, ModelError, SingularConfigurationError,
+                     UnderactuatedError)
+from .mechanism import Mechanism
+from .solve import (InverseDynamicsResult, KinematicsResult, MobilityReport, Partition, SimulationResult,
+                    accelerations, assemble, choose_independent, forward_dynamics, inverse_dynamics, inverse_kinematics,
+                    mobility, partition, simulate, velocities)
+from .trajectory import Trajectory, quintic
+from .transforms import Transform, rot, rot_x, rot_y, rot_z, trans
+
+__version__ = "0.1.0"
+__all__ = [
+    "InverseDynamicsResult", "KinematicsResult", "MobilityReport", "Partition", "SimulationResult",
+    "Trajectory", "accelerations", "assemble", "forward_dynamics", "choose_independent", "inverse_dynamics",
+    "inverse_kinematics", "mobility", "partition", "quintic", "simulate", "velocities",
+    "AssemblyError", "ConstraintReport", "LoopdynError", "Mechanism", "ModelError", "NumericModel",
+    "SingularConfigurationError", "SymbolicModel", "Transform", "UnderactuatedError", "compile",
+    "derive", "examples", "rot", "rot_x", "rot_y", "rot_z", "trans",
+]

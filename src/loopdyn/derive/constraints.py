@@ -1,0 +1,189 @@
+"""Constraint equations: loop closures (eq. 5), trivial-constraint elimination, independent subset.
+
+The paper leaves the choice of an independent subset of the constraint equations to
+the person modelling (§4).  Here it is automated: rows that vanish identically are
+dropped, trivial rows ``q_i = ±q_j + c`` eliminate an auxiliary coordinate (as the
+paper advises, §2.2), and the remaining rows are selected greedily, simplest first,
+by their numerical rank at random *consistent* configurations near the reference
+assembly.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import sympy as sp
+
+from ..errors import ModelError
+from ..mechanism import ROLES, Mechanism
+
+_RANK_TOL = 1e-9
+_COMPONENT_INDEX = {"x": 0, "y": 1, "z": 2}
+
+
+@dataclass(frozen=True)
+class Row:
+    """One scalar constraint with a label saying where it came from."""
+
+    label: str
+    expr: sp.Expr
+
+
+def raw_rows(mech: Mechanism) -> list[Row]:
+    """All holonomic rows: every requested component of every loop closure, then the user's."""
+    rows = []
+    for loop in mech.loops:
+        Ta, Tb = mech.pose(loop.frame_a), mech.pose(loop.frame_b)
+        Ra = Rb = None
+        for comp in loop.components:
+            if comp in _COMPONENT_INDEX:
+                i = _COMPONENT_INDEX[comp]
+                expr = Ta.p[i] - Tb.p[i]
+            else:
+                if Ra is None:
+                    Ra, Rb = Ta.R, Tb.R
+                i, j = int(comp[1]), int(comp[2])
+                expr = Ra[i, j] - Rb[i, j]
+            rows.append(Row(f"{loop.name}:{comp}", sp.expand(expr) if expr.is_polynomial() else expr))
+    rows += [Row(c.name, c.expr) for c in mech.constraints]
+    return rows
+
+
+def _is_zero_numerically(expr, symbols, rng, trials: int = 4) -> bool:
+    if expr == 0:
+        return True
+    fn = sp.lambdify(symbols, expr, "numpy")
+    for _ in range(trials):
+        if abs(complex(fn(*rng.uniform(-2.0, 2.0, len(symbols))))) > 1e-11:
+            return False
+    return True
+
+
+def _trivial_pair(expr, coords: list, priority: dict, values: dict):
+    """For ``a q_i + b q_j + c`` with ``|a| = |b|`` return ``(eliminated, replacement)``, else None."""
+    present = [q for q in coords if q in expr.free_symbols]
+    if len(present) != 2:
+        return None
+    poly = sp.Poly(sp.expand(expr), *present)
+    if poly.total_degree() != 1:
+        return None
+    a, b = (poly.coeff_monomial(q) for q in present)
+    c = sp.expand(expr - a * present[0] - b * present[1])
+    if any(s in coords for s in c.free_symbols) or a.free_symbols or b.free_symbols:
+        return None
+    if not (abs(float(a)) == abs(float(b)) and a != 0):
+        return None
+    # eliminate the lower-priority coordinate (auxiliary first, then the later-declared)
+    elim, keep = sorted(present, key=lambda s: priority[s])[0], None
+    keep = present[1] if elim == present[0] else present[0]
+    ca, ck = (a, b) if elim == present[0] else (b, a)
+    return elim, sp.expand(-(ck * keep + c) / ca)
+
+
+def eliminate_trivial(rows: list[Row], mech: Mechanism, rng):
+    """Drop identically-zero rows and eliminate trivial ones; returns (rows, substitutions, report)."""
+    coords = [c.symbol for c in mech.coordinates]
+    order = {c.symbol: (ROLES[::-1].index(c.role), -i) for i, c in enumerate(mech.coordinates)}
+    # priority: auxiliary (index 0 after the reversal) is eliminated first, later-declared first
+    priority = {s: (order[s][0], order[s][1]) for s in coords}
+    values = mech.parameter_values()
+    everything = coords + [p.symbol for p in mech.parameters] + [mech.t]
+    subs, eliminated, zero = {}, [], []
+    pending = list(rows)
+    changed = True
+    while changed:
+        changed = False
+        kept = []
+        for row in pending:
+            expr = row.expr.xreplace(subs) if subs else row.expr
+            if _is_zero_numerically(expr, everything, rng):
+                zero.append(row.label)
+                continue
+            pair = _trivial_pair(expr, [q for q in coords if q not in subs], priority, values)
+            if pair is not None:
+                elim, repl = pair
+                subs = {k: v.xreplace({elim: repl}) for k, v in subs.items()}
+                subs[elim] = repl
+                eliminated.append((str(elim), repl, row.label))
+                changed = True
+                continue
+            kept.append(Row(row.label, expr))
+        pending = kept
+    return pending, subs, eliminated, zero
+
+
+def consistent_configurations(f, Phi_q, q_guess, rng, count: int = 5, scale: float = 0.05):
+    """Random configurations satisfying ``f(q) = 0`` near ``q_guess`` (Gauss-Newton, minimum-norm steps)."""
+    found = []
+    for attempt in range(8 * count):
+        q = q_guess + rng.normal(0.0, scale if attempt % 2 == 0 else scale / 5, q_guess.shape)
+        for _ in range(60):
+            r = np.atleast_1d(np.asarray(f(q), dtype=float))
+            if not np.all(np.isfinite(r)):
+                break
+            if np.linalg.norm(r) < 1e-12:
+                found.append(q)
+                break
+            A = np.atleast_2d(np.asarray(Phi_q(q), dtype=float))
+            q = q - np.linalg.lstsq(A, r, rcond=None)[0]
+        if len(found) == count:
+            break
+    return found
+
+
+def _rank(A) -> int:
+    if A.size == 0:
+        return 0
+    rows = A / np.maximum(np.linalg.norm(A, axis=1, keepdims=True), 1e-300)
+    s = np.linalg.svd(rows, compute_uv=False)
+    return int(np.sum(s > _RANK_TOL * max(1.0, s[0])))
+
+
+def select_independent(jacobians: list[np.ndarray], complexity: list[int]):
+    """Greedy choice of independent rows, simplest first, rank measured at every sample.
+
+    ``jacobians``: one ``(r, n)`` array per consistent configuration (all candidate rows).
+    Returns the indices kept (in original order) and those found dependent.
+    """
+    order = sorted(range(len(complexity)), key=lambda i: (complexity[i], i))
+    kept: list[int] = []
+    for i in order:
+        trial = kept + [i]
+        gains = [_rank(Jk[trial]) > _rank(Jk[kept]) for Jk in jacobians]
+        if sum(gains) * 2 > len(gains):
+            kept.append(i)
+    dropped = [i for i in range(len(complexity)) if i not in kept]
+    return sorted(kept), dropped
+
+
+def select_constraints(rows: list[Row], nonholonomic_rows, coords, mech: Mechanism, subs: dict, rng):
+    """Choose independent holonomic rows and non-holonomic rows; returns the report pieces."""
+    values = mech.parameter_values()
+    t0 = 0.0
+    q_guess = np.array([c.guess for c in mech.coordinates if c.symbol not in subs], dtype=float)
+    if not rows and not nonholonomic_rows:
+        return [], [], [], [q_guess]
+    f_exprs = sp.Matrix([r.expr for r in rows]).xreplace(values).subs(mech.t, t0) if rows else sp.zeros(0, 1)
+    if rows:
+        Phi = f_exprs.jacobian(coords)
+        f = sp.lambdify([coords], list(f_exprs), "numpy")
+        Phi_q = sp.lambdify([coords], Phi, "numpy")
+        configs = consistent_configurations(f, Phi_q, q_guess, rng)
+        if not configs:
+            raise ModelError(
+                f"mechanism {mech.name!r}: no configuration satisfying the constraints was found near the "
+                "coordinates' guesses; give guesses close to an assembled configuration")
+    else:
+        configs = [q_guess + rng.normal(0, 0.05, q_guess.shape) for _ in range(5)]
+    nh = sp.Matrix([[r[1].get(q, 0) for q in coords] for r in nonholonomic_rows]).xreplace(values).subs(mech.t, t0) \
+        if nonholonomic_rows else sp.zeros(0, len(coords))
+    nh_fn = sp.lambdify([coords], nh, "numpy") if nonholonomic_rows else None
+    jacs = []
+    for q in configs:
+        parts = [np.atleast_2d(np.asarray(Phi_q(q), dtype=float))] if rows else []
+        if nonholonomic_rows:
+            parts.append(np.atleast_2d(np.asarray(nh_fn(q), dtype=float)))
+        jacs.append(np.vstack(parts))
+    complexity = [sp.count_ops(r.expr) for r in rows] + [10**6 + i for i in range(len(nonholonomic_rows))]
+    kept, dropped = select_independent(jacs, complexity)
+    return kept, dropped, jacs, configs

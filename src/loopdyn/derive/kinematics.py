@@ -1,0 +1,114 @@
+"""Velocities, angular velocities and their partials over all n generalised speeds (eq. 7, 13).
+
+Everything is written in the speeds ``u`` through ``q̇ = V u + w`` (eq. 9), so a
+velocity is linear in ``u`` and its partial velocities are the coefficients (eq. 13).
+Accelerations are never formed whole: Kane's equations need only the part that does
+not multiply ``u̇`` (the *bias*), obtained as ``∂v/∂q · q̇ + ∂v/∂t`` with ``u`` held fixed.
+"""
+from __future__ import annotations
+
+import sympy as sp
+
+from ..mechanism import BASE, Mechanism
+from ..transforms import Transform
+
+
+def _cross(a: sp.Matrix, b: sp.Matrix) -> sp.Matrix:
+    return sp.Matrix([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
+class Kinematics:
+    """Symbolic kinematics of a mechanism in coordinates ``q`` and speeds ``u``.
+
+    ``subs`` eliminates trivial coordinates; ``V`` (n×n) and ``wk`` (n×1) give ``q̇ = V u + wk``.
+    """
+
+    def __init__(self, mech: Mechanism, q, u, V: sp.Matrix, wk: sp.Matrix, subs: dict):
+        self.mech, self.q, self.u, self.t = mech, sp.Matrix(q), sp.Matrix(u), mech.t
+        self.V, self.wk, self.subs = V, wk, subs
+        self.qdot = V * self.u + wk
+        self._identity_speeds = V == sp.eye(len(q)) and wk == sp.zeros(len(q), 1)
+        self._pose: dict[str, Transform] = {BASE: Transform()}
+        self._twist: dict[str, tuple] = {}
+
+    # -- differentiation along motions ---------------------------------------------------
+    def rate(self, expr) -> sp.Expr:
+        """``d/dt`` of a function of ``(q, t)`` (or of ``(q, u, t)`` with ``u`` held fixed)."""
+        expr = sp.sympify(expr)
+        return sum((sp.diff(expr, qj) * qdj for qj, qdj in zip(self.q, self.qdot) if qj in expr.free_symbols),
+                   sp.Integer(0)) + sp.diff(expr, self.t)
+
+    def rate_vector(self, vec: sp.Matrix) -> sp.Matrix:
+        return vec.applyfunc(self.rate)
+
+    def partials(self, vec: sp.Matrix) -> sp.Matrix:
+        """Columns are the partial velocities ``∂v/∂u_k`` (eq. 13): shape (len(vec), n)."""
+        return vec.jacobian(self.u)
+
+    def gradient_in_u(self, expr) -> sp.Matrix:
+        """``(∂g/∂q) V`` as a row: how a joint variable's rate depends on each speed."""
+        return sp.Matrix([[sp.diff(expr, qj) for qj in self.q]]) * self.V
+
+    # -- frames ---------------------------------------------------------------------------
+    def pose(self, frame: str) -> Transform:
+        """``N_T_frame`` with trivial coordinates eliminated."""
+        if frame not in self._pose:
+            f = self.mech.frames[frame]
+            local = f.transform.subs(self.subs) if self.subs else f.transform
+            self._pose[frame] = self.pose(f.parent) * local
+        return self._pose[frame]
+
+    def point(self, frame: str, local) -> sp.Matrix:
+        """Base-frame position [m] of a point with coordinates ``local`` in ``frame``."""
+        local = sp.Matrix(local).xreplace(self.subs) if self.subs else sp.Matrix(local)
+        return self.pose(frame).point(local)
+
+    def _factor_rate(self, f) -> sp.Matrix:
+        """Angular velocity contributed by one rotation factor, in the factor's rotated components."""
+        if f.matrix is None:
+            return sp.Matrix(f.axis) * self.rate(f.angle)
+        W = sp.simplify(f.matrix.T * f.matrix.applyfunc(self.rate))
+        return sp.Matrix([W[2, 1], W[0, 2], W[1, 0]])
+
+    def twist(self, frame: str):
+        """Velocity of the frame's origin and its angular velocity, both in the frame's own components.
+
+        Recursive down the chain (``v ← R_iᵀ (v_parent + ω_parent × p + ṗ)``, ``ω ← R_iᵀ ω + a_i θ̇_i``,
+        an equivalent of eq. 7): body components keep products like ``vᵀv`` free of ``sin² + cos²``.
+        """
+        if frame == BASE:
+            return sp.zeros(3, 1), sp.zeros(3, 1)
+        if frame not in self._twist:
+            f = self.mech.frames[frame]
+            local = f.transform.subs(self.subs) if self.subs else f.transform
+            v, w = self.twist(f.parent)
+            v = v + _cross(w, local.p) + self.rate_vector(local.p)
+            for r in local.rotations:
+                inv = r.inverse()
+                v = inv.apply(v)
+                w = inv.apply(w) + self._factor_rate(r)
+            self._twist[frame] = (v, w)
+        return self._twist[frame]
+
+    def omega(self, frame: str) -> sp.Matrix:
+        """Angular velocity of ``frame`` in the base, body components."""
+        return self.twist(frame)[1]
+
+    def to_body(self, frame: str, vec: sp.Matrix) -> sp.Matrix:
+        """Base components -> ``frame`` components (``Rᵀ vec``)."""
+        for r in self.pose(frame).rotations:
+            vec = r.inverse().apply(vec)
+        return vec
+
+    def point_velocity(self, frame: str, local) -> sp.Matrix:
+        """Velocity of a point of ``frame``, in ``frame`` components: ``v_O + ω × c + ċ``.
+
+        ``c`` may depend on coordinates (a point sliding in the frame, an elastic rod's centre).
+        """
+        local = sp.Matrix(local).xreplace(self.subs) if self.subs else sp.Matrix(local)
+        v, w = self.twist(frame)
+        return v + _cross(w, local) + self.rate_vector(local)
+
+    def acceleration_bias(self, velocity_body: sp.Matrix, omega_body: sp.Matrix) -> sp.Matrix:
+        """The ``u̇``-free part of the acceleration of a body-component velocity: ``v̇_b|u fixed + ω × v_b``."""
+        return self.rate_vector(velocity_body) + _cross(omega_body, velocity_body)

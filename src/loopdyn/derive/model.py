@@ -1,0 +1,199 @@
+"""``derive(mechanism) -> SymbolicModel``: the symbolic layer, unreduced and small."""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import sympy as sp
+
+from ..errors import ModelError
+from ..mechanism import Mechanism
+from .constraints import Row, eliminate_trivial, raw_rows, select_constraints
+from .kane import kane
+from .kinematics import Kinematics
+
+
+@dataclass
+class ConstraintReport:
+    """What happened to the constraint equations (labels name loop and component)."""
+
+    eliminated: list          # (coordinate name, replacement, row label): trivial q_i = ±q_j + c
+    vanishing: list           # labels of rows identically zero (e.g. rotation rows of a translating chain)
+    selected: list            # labels of the independent rows kept, in order
+    redundant: list           # labels of the rows found dependent on the selected ones
+
+
+@dataclass
+class SymbolicModel:
+    """The symbolic model: ``f, J, w, bias, M, h, Q`` over all n coordinates and speeds.
+
+    Shapes: ``f`` (m_h, 1), ``Phi_q`` (m_h, n), ``J`` (m, n), ``w`` (m, 1), ``bias`` (m, 1),
+    ``V`` (n, n), ``wk`` (n, 1), ``M`` (n, n), ``h`` (n, 1), ``Q`` (n, k).  ``m = m_h + m_nh``.
+    """
+
+    name: str
+    coordinates: tuple            # SymPy symbols q, in order
+    speeds: tuple                 # SymPy symbols u
+    roles: tuple                  # role of each coordinate
+    inputs: tuple                 # SymPy symbols τ
+    t: sp.Symbol
+    parameters: dict              # symbol -> default value
+    f: sp.Matrix
+    Phi_q: sp.Matrix
+    J: sp.Matrix
+    w: sp.Matrix
+    bias: sp.Matrix
+    V: sp.Matrix
+    wk: sp.Matrix
+    M: sp.Matrix
+    h: sp.Matrix
+    Q: sp.Matrix
+    U: sp.Expr
+    dissipation: sp.Expr
+    points: dict                  # name -> (3, 1) base position of frame origins and centres of mass
+    segments: list                # (point name, point name) pairs for stick figures
+    ee_partials: sp.Matrix | None  # (6, n): partial angular (body) and linear velocities of the end-effector
+    constraints: ConstraintReport
+    guess: np.ndarray             # reference assembly (coordinates' guesses)
+    timings: dict = field(default_factory=dict)
+    mechanism: Mechanism | None = None
+
+    @property
+    def coordinate_names(self) -> list:
+        return [str(q) for q in self.coordinates]
+
+    @property
+    def input_names(self) -> list:
+        return [str(a) for a in self.inputs]
+
+    @property
+    def n(self) -> int:
+        return len(self.coordinates)
+
+    @property
+    def m(self) -> int:
+        return self.J.shape[0]
+
+    def index(self, names) -> list:
+        """Indices of coordinates given by name (or symbol)."""
+        table = {str(q): i for i, q in enumerate(self.coordinates)}
+        try:
+            return [table[str(x)] for x in names]
+        except KeyError as exc:
+            raise ModelError(f"{exc.args[0]!r} is not a coordinate of {self.name!r} "
+                             f"(coordinates: {', '.join(table)})") from None
+
+    def B(self, independent) -> sp.Matrix:
+        """Symbolic ``B`` of eq. (12) for the independent speeds named, for display only.
+
+        Solves ``Ĵ B_dep = -J_ind`` by LU (no explicit inverse), then simplifies each entry.
+        """
+        ind = self.index(independent)
+        dep = [i for i in range(self.n) if i not in ind]
+        if len(dep) != self.m:
+            raise ModelError(f"{len(ind)} independent speeds given, the system has {self.n - self.m}")
+        Jhat = self.J[:, dep]
+        Bdep = Jhat.LUsolve(-self.J[:, ind])
+        B = sp.zeros(self.n, len(ind))
+        for k, i in enumerate(ind):
+            B[i, k] = 1
+        for r, i in enumerate(dep):
+            for k in range(len(ind)):
+                B[i, k] = sp.simplify(Bdep[r, k])
+        return B
+
+    def count_ops(self) -> int:
+        """``sympy.count_ops`` of ``M``, ``h``, ``J`` and the bias together (before CSE)."""
+        return int(sum(sp.count_ops(e) for mat in (self.M, self.h, self.J, self.bias) for e in mat))
+
+    def latex(self, what: str = "J") -> str:
+        return sp.latex(getattr(self, what))
+
+
+def _speed_definition(mech: Mechanism, q, subs):
+    """``q̇ = V u + wk`` (eq. 9); with ``u = X q̇ + y`` given, solve ``X V = I`` by LU once."""
+    n = len(q)
+    sp_ = mech.speeds
+    if sp_.X is None and sp_.V is None:
+        return sp.eye(n), sp.zeros(n, 1)
+    if subs:
+        raise ModelError("custom generalised speeds cannot be combined with eliminated trivial coordinates "
+                         f"({', '.join(map(str, subs))}); declare the coordinates without the trivial constraint")
+    if sp_.V is not None:
+        return sp_.V, sp_.w if sp_.w is not None else sp.zeros(n, 1)
+    X = sp_.X
+    V = X.LUsolve(sp.eye(n)).applyfunc(sp.simplify)
+    y = sp_.y if sp_.y is not None else sp.zeros(n, 1)
+    return V, (-V * y).applyfunc(sp.simplify)
+
+
+def _stick_figure(mech: Mechanism, kin: Kinematics):
+    points, segments = {"N": sp.zeros(3, 1)}, []
+    for name, frame in mech.frames.items():
+        points[name] = kin.pose(name).p
+        segments.append((frame.parent, name))
+    for body in mech.bodies:
+        key = f"{body.name}*"
+        points[key] = kin.point(body.frame, body.com)
+        segments.append((body.frame, key))
+    return points, segments
+
+
+def derive(mech: Mechanism, seed: int = 0, progress=None) -> "SymbolicModel":
+    """Derive the symbolic model of ``mech``.
+
+    ``progress``: optional callable receiving one line per stage (for the CLI).
+    """
+    say = progress or (lambda msg: None)
+    rng = np.random.default_rng(seed)
+    if not mech.coordinates:
+        raise ModelError(f"mechanism {mech.name!r} has no coordinates")
+    timings, t0 = {}, time.perf_counter()
+
+    say("constraints: loop closures (eq. 5)")
+    rows, subs, eliminated, vanishing = eliminate_trivial(raw_rows(mech), mech, rng)
+    coords = [c for c in mech.coordinates if c.symbol not in subs]
+    q = [c.symbol for c in coords]
+    u = [sp.Symbol(f"u_{c.name}", real=True) for c in coords]
+    u_subs = {sp.Symbol(f"u_{name}", real=True): sp.diff(repl, mech.t) + sum(
+        sp.diff(repl, qj) * uj for qj, uj in zip(q, u)) for name, repl, _ in eliminated}
+    all_subs = {**subs, **u_subs}
+    nh_rows = [(r.name, {k.xreplace(subs): v.xreplace(subs) for k, v in r.coefficients.items()},
+                r.rhs.xreplace(subs)) for r in mech.nonholonomic]
+    kept, dropped, _, configs = select_constraints(rows, nh_rows, q, mech, subs, rng)
+    labels = [r.label for r in rows] + [r[0] for r in nh_rows]
+    report = ConstraintReport(eliminated, vanishing, [labels[i] for i in kept], [labels[i] for i in dropped])
+    hol = [rows[i] for i in kept if i < len(rows)]
+    nh = [nh_rows[i - len(rows)] for i in kept if i >= len(rows)]
+    timings["constraints"] = time.perf_counter() - t0
+
+    say("kinematics: J, w and the bias (eq. 10)")
+    V, wk = _speed_definition(mech, q, subs)
+    kin = Kinematics(mech, q, u, V, wk, all_subs)
+    f = sp.Matrix([r.expr for r in hol]) if hol else sp.zeros(0, 1)
+    Phi_q = f.jacobian(q) if hol else sp.zeros(0, len(q))
+    A = sp.Matrix([[coef.get(qj, 0) for qj in q] for _, coef, _ in nh]) if nh else sp.zeros(0, len(q))
+    b = sp.Matrix([rhs for _, _, rhs in nh]) if nh else sp.zeros(0, 1)
+    J = sp.Matrix.vstack(Phi_q * V, A * V)                       # eq. (10)
+    w = sp.Matrix.vstack(Phi_q * wk + f.diff(mech.t), A * wk + b)
+    bias = kin.rate_vector(J * sp.Matrix(u) + w)                 # J̇u + ẇ
+    timings["kinematics"] = time.perf_counter() - timings["constraints"] - t0
+
+    say("Kane's equations: M, h, Q (eq. 13-17)")
+    terms = kane(kin)
+    points, segments = _stick_figure(mech, kin)
+    ee = None
+    if mech.end_effector is not None:
+        ee = sp.Matrix.vstack(kin.partials(kin.omega(mech.end_effector)),
+                              kin.partials(kin.point_velocity(mech.end_effector, (0, 0, 0))))
+    timings["kane"] = time.perf_counter() - t0 - timings["constraints"] - timings["kinematics"]
+    return SymbolicModel(
+        name=mech.name, coordinates=tuple(q), speeds=tuple(u), roles=tuple(c.role for c in coords),
+        inputs=tuple(a.symbol for a in mech.actuators), t=mech.t,
+        parameters={p.symbol: p.value for p in mech.parameters},
+        f=f, Phi_q=Phi_q, J=J, w=w, bias=bias, V=V, wk=wk, M=terms.M, h=terms.h, Q=terms.Q,
+        U=terms.U, dissipation=terms.dissipation, points=points, segments=segments, ee_partials=ee,
+        constraints=report, guess=np.array([c.guess for c in coords], dtype=float), timings=timings,
+        mechanism=mech,
+    )

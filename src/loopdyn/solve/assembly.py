@@ -1,0 +1,55 @@
+"""Assembly (position analysis): damped Newton on ``f(q) = 0`` with chosen coordinates held."""
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import AssemblyError
+from .partition import resolve_indices
+
+
+def newton(model, q, free, t=0.0, tol=1e-12, max_iter=50):
+    """Damped Newton (minimum-norm steps, backtracking) on the ``free`` coordinates.
+
+    Returns ``(q, residual, iterations)``; never raises: the caller decides.
+    """
+    q = np.array(q, dtype=float)
+    f, Phi = model.position(q, t)
+    r = float(np.linalg.norm(f)) if f.size else 0.0
+    it = 0
+    while r > tol and it < max_iter:
+        it += 1
+        A = Phi[:, free]
+        try:
+            step = np.linalg.solve(A, -f) if A.shape[0] == A.shape[1] else np.linalg.lstsq(A, -f, rcond=None)[0]
+        except np.linalg.LinAlgError:
+            step = np.linalg.lstsq(A, -f, rcond=None)[0]
+        lam = 1.0
+        while True:
+            trial = q.copy()
+            trial[free] += lam * step
+            f_t, Phi_t = model.position(trial, t)
+            r_t = float(np.linalg.norm(f_t))
+            if (np.isfinite(r_t) and r_t < r) or lam < 1e-4:
+                break
+            lam *= 0.5
+        if not np.isfinite(r_t) or r_t >= r and lam < 1e-4:
+            break
+        q, f, Phi, r = trial, f_t, Phi_t, r_t
+    return q, r, it
+
+
+def assemble(model, q_guess=None, fixed=(), t=0.0, tol=1e-12, max_iter=50) -> np.ndarray:
+    """A configuration ``q`` (n,) with ``f(q, t) = 0``, keeping the ``fixed`` coordinates at their
+    guessed values.  The branch is the one Newton reaches from ``q_guess`` (default: the model's
+    reference assembly).  Raises :class:`AssemblyError` with the residual when it fails.
+    """
+    q0 = model.guess if q_guess is None else np.asarray(q_guess, dtype=float)
+    if q0.shape != (model.n,):
+        raise ValueError(f"q_guess has shape {q0.shape}, expected ({model.n},)")
+    fixed = resolve_indices(model, fixed) or []
+    free = [i for i in range(model.n) if i not in fixed]
+    q, r, it = newton(model, q0, free, t, tol, max_iter)
+    if not r <= tol:
+        raise AssemblyError(r, q, it, model.coordinate_names,
+                            f" with {[model.coordinate_names[i] for i in fixed]} held fixed")
+    return q

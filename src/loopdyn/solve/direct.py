@@ -1,0 +1,212 @@
+"""Direct dynamics (eq. 20) by coordinate partitioning.
+
+Only the independent coordinates and speeds are integrated; at every evaluation the
+dependent coordinates are recovered by Newton on ``f(q) = 0`` and the dependent speeds
+by ``u = B ū + d``, so ``|f(q)|`` stays at Newton's tolerance over the whole run instead
+of drifting.  The accelerations solve the stacked system of eq. (20),
+
+    [Bᵀ M]       [Bᵀ (Q τ - h)]
+    [  J  ] u̇ =  [  -(J̇u + ẇ)  ].
+
+The integrator is one of SciPy's ``solve_ivp`` methods (``DOP853`` by default) stepped one
+step at a time, which lets the run change partition when ``Ĵ`` grows ill-conditioned,
+report progress, and stop cleanly at a singular configuration keeping every sample
+computed before it.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.integrate import BDF, DOP853, LSODA, RK23, RK45, Radau
+
+from ..errors import LoopdynError, SingularConfigurationError
+from .assembly import assemble, newton
+from .partition import best_dependent, partition, resolve_indices
+
+
+_METHODS = {"DOP853": DOP853, "RK45": RK45, "RK23": RK23, "Radau": Radau, "BDF": BDF, "LSODA": LSODA}
+
+
+@dataclass(frozen=True)
+class SimulationResult:
+    """Samples of a simulated motion: ``t`` (N,), ``q``, ``u`` (N, n), ``tau`` (N, k)."""
+
+    t: np.ndarray
+    q: np.ndarray
+    u: np.ndarray
+    tau: np.ndarray
+    coordinate_names: tuple
+    input_names: tuple
+    status: str                 # 'finished' | 'singular' | 'failed'
+    message: str
+    nfev: int
+    partitions: tuple           # (time, independent coordinate names) each time the partition changed
+    max_residual: float         # max |f(q)| over the output samples
+
+    @property
+    def success(self) -> bool:
+        return self.status == "finished"
+
+
+class _Stop(Exception):
+    pass
+
+
+class _Partitioned:
+    """Right-hand side in the independent variables ``y = [q_I, u_I]`` of one partition."""
+
+    def __init__(self, model, tau, q, ind_q, ind_u, tol):
+        self.model, self.tau, self.tol = model, tau, tol
+        self.ind_q, self.ind_u = ind_q, ind_u
+        self.dep_q = [i for i in range(model.n) if i not in ind_q]
+        self.q_last = np.array(q, dtype=float)
+        self.nfev = 0
+
+    def state(self, t, y):
+        """Full ``q`` and ``u`` from the independent ones (Newton, then eq. 12)."""
+        model = self.model
+        nq = len(self.ind_q)
+        q = self.q_last.copy()
+        q[self.ind_q] = y[:nq]
+        if model.m_h:
+            q, r, it = newton(model, q, self.dep_q, t, tol=self.tol, max_iter=20)
+            if not r <= 100 * self.tol:
+                raise SingularConfigurationError("the position constraints (Newton failed, |f| = "
+                                                 f"{r:.2e})", np.inf, q, t=t, names=model.coordinate_names)
+        self.q_last = q
+        P = partition(model, q, self.ind_u, t, check=False)
+        u = P.B @ y[nq:] + P.d
+        return q, u, P
+
+    def __call__(self, t, y):
+        self.nfev += 1
+        q, u, P = self.state(t, y)
+        qd, ud = _accelerations(self.model, q, u, self.tau(t, q, u), t, P.B)
+        return np.concatenate([qd[self.ind_q], ud[self.ind_u]])
+
+
+def _accelerations(model, q, u, tau, t, B):
+    """``q̇ = V u + w`` and ``u̇`` from the stacked system of eq. (20), for one state."""
+    M, h, Q, J, bias, V, wk = model.dynamics(q, u, t)
+    BT = B.T
+    A = np.vstack([BT @ M, J])                                     # eq. (20)
+    b = np.concatenate([BT @ (Q @ tau - h), -bias])
+    try:
+        ud = np.linalg.solve(A, b)
+    except np.linalg.LinAlgError:
+        raise SingularConfigurationError("[BᵀM; J] (eq. 20)", np.inf, q, t=t, names=model.coordinate_names) from None
+    return V @ u + wk, ud
+
+
+def forward_dynamics(model, q, u, tau=None, t=0.0, independent=None):
+    """``u̇`` (n,) at one consistent state under inputs ``tau`` (k,): eq. (20).
+
+    ``independent``: names of the independent speeds used for ``B`` (the result does not
+    depend on the choice); default the best-conditioned set.
+    """
+    q, u = np.asarray(q, dtype=float), np.asarray(u, dtype=float)
+    ind = resolve_indices(model, independent) if independent is not None else _choose(model, q, t)[1]
+    tau = np.zeros(model.k) if tau is None else np.asarray(tau, dtype=float).reshape(model.k)
+    return _accelerations(model, q, u, tau, t, partition(model, q, ind, t).B)[1]
+
+
+def _input_function(tau, k):
+    if tau is None:
+        return lambda t, q, u: np.zeros(k)
+    if callable(tau):
+        return lambda t, q, u: np.asarray(tau(t, q, u), dtype=float).reshape(k)
+    const = np.asarray(tau, dtype=float).reshape(k)
+    return lambda t, q, u: const
+
+
+def _choose(model, q, t, prefer=None):
+    """Independent coordinates (from ``∂f/∂q``) and speeds (from ``J``), best conditioned."""
+    if prefer is not None:
+        ind = resolve_indices(model, prefer)
+        return ind, ind
+    Phi = model.position(q, t)[1]
+    J = model.velocity(q, t)[0]
+    dep_q, dep_u = best_dependent(Phi, model.m_h), best_dependent(J, model.m)
+    return ([i for i in range(model.n) if i not in dep_q], [i for i in range(model.n) if i not in dep_u])
+
+
+def simulate(model, t_span, q0, u0=None, tau=None, t_eval=None, method="DOP853", rtol=1e-10, atol=1e-12,
+             independent=None, cond_limit=1e4, max_step=np.inf, progress=None) -> SimulationResult:
+    """Integrate the direct dynamics from ``t_span[0]`` to ``t_span[1]`` [s].
+
+    q0: (n,) initial coordinates; the independent ones are kept and the others assembled.
+    u0: (n,) initial speeds (the independent ones are kept), default rest.
+    tau: inputs: None (zero), a constant (k,), or a callable ``tau(t, q, u) -> (k,)``.
+    t_eval: output times (default: every accepted step).
+    independent: names of the independent coordinates to start with (default: best conditioned);
+    the partition is re-chosen whenever ``cond(Ĵ)`` exceeds ``cond_limit``.
+    """
+    t0, t1 = map(float, t_span)
+    fun_tau = _input_function(tau, model.k)
+    q = np.asarray(q0, dtype=float)
+    ind_q, ind_u = _choose(model, q, t0, independent)
+    if model.m_h:
+        q = assemble(model, q, fixed=ind_q, t=t0)
+    u = np.zeros(model.n) if u0 is None else np.asarray(u0, dtype=float)
+    P0 = partition(model, q, ind_u, t0)
+    u = P0.B @ u[ind_u] + P0.d
+    out_t, out_q, out_u = [], [], []
+    t_eval = None if t_eval is None else np.asarray(t_eval, dtype=float)
+    next_out = 0
+    partitions = [(t0, tuple(model.coordinate_names[i] for i in ind_q))]
+    status, message, nfev = "finished", "reached the end of the interval", 0
+    t = t0
+    if t_eval is None or (t_eval.size and t_eval[0] <= t0):
+        out_t.append(t0), out_q.append(q.copy()), out_u.append(u.copy())
+        next_out = 1 if t_eval is not None else 0
+    while t < t1:
+        rhs = _Partitioned(model, fun_tau, q, ind_q, ind_u, tol=1e-13 * max(1.0, np.abs(q).max()))
+        y0 = np.concatenate([q[ind_q], u[ind_u]])
+        solver = _METHODS[method](rhs, t, y0, t1, rtol=rtol, atol=atol, max_step=max_step)
+        repartition = False
+        try:
+            while solver.status == "running":
+                msg = solver.step()
+                if solver.status == "failed":
+                    status, message = "failed", f"integrator failed at t = {solver.t:.6g} s: {msg}"
+                    break
+                if t_eval is not None:
+                    dense = solver.dense_output()
+                    while next_out < len(t_eval) and t_eval[next_out] <= solver.t:
+                        qk, uk, _ = rhs.state(t_eval[next_out], dense(t_eval[next_out]))
+                        out_t.append(t_eval[next_out]), out_q.append(qk), out_u.append(uk)
+                        next_out += 1
+                q, u, P = rhs.state(solver.t, solver.y)
+                if t_eval is None:
+                    out_t.append(solver.t), out_q.append(q), out_u.append(u)
+                t = solver.t
+                if progress:
+                    progress(t)
+                Phi = model.position(q, t)[1]
+                dep = [i for i in range(model.n) if i not in ind_q]
+                if t < t1 and model.m_h and np.linalg.cond(Phi[:, dep]) > cond_limit:
+                    repartition = True
+                    break
+        except SingularConfigurationError as exc:
+            status, message = "singular", f"stopped at a singular configuration: {exc}"
+        except LoopdynError as exc:
+            status, message = "failed", str(exc)
+        nfev += rhs.nfev
+        if status != "finished" or solver.status == "failed":
+            break
+        if repartition:
+            new_q, new_u = _choose(model, q, t)
+            if new_q == ind_q:
+                status, message = "singular", (f"stopped at t = {t:.6g} s: no independent set of coordinates "
+                                               f"keeps cond(Ĵ) below {cond_limit:g}")
+                break
+            ind_q, ind_u = new_q, new_u
+            partitions.append((t, tuple(model.coordinate_names[i] for i in ind_q)))
+    q_arr = np.array(out_q).reshape(-1, model.n)
+    u_arr = np.array(out_u).reshape(-1, model.n)
+    t_arr = np.array(out_t)
+    tau_arr = np.array([fun_tau(tk, qk, uk) for tk, qk, uk in zip(t_arr, q_arr, u_arr)]).reshape(-1, model.k)
+    res = float(np.abs(model.position(q_arr, t_arr)[0]).max()) if model.m_h and len(t_arr) else 0.0
+    return SimulationResult(t_arr, q_arr, u_arr, tau_arr, tuple(model.coordinate_names), tuple(model.input_names),
+                            status, message, nfev, tuple(partitions), res)

@@ -1,0 +1,125 @@
+"""Inverse kinematics along a prescribed motion and inverse dynamics (eq. 19)."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+
+from ..errors import AssemblyError, SingularConfigurationError, UnderactuatedError
+from .assembly import assemble, newton
+from .partition import (accelerations, default_independent, partition, resolve_indices, velocities)
+
+
+@dataclass(frozen=True)
+class KinematicsResult:
+    """Samples of a consistent motion: ``t`` (N,), ``q``, ``u``, ``ud`` (N, n)."""
+
+    t: np.ndarray
+    q: np.ndarray
+    u: np.ndarray
+    ud: np.ndarray
+    coordinate_names: tuple
+    independent: tuple          # names of the prescribed coordinates
+    residual: np.ndarray        # |f(q)| per sample
+
+
+@dataclass(frozen=True)
+class InverseDynamicsResult:
+    """Inputs ``tau`` (N, k) along a motion, with the motion itself."""
+
+    t: np.ndarray
+    q: np.ndarray
+    u: np.ndarray
+    ud: np.ndarray
+    tau: np.ndarray
+    coordinate_names: tuple
+    input_names: tuple
+    independent: tuple          # names of the independent speeds used for B
+    cond: np.ndarray            # condition number of BᵀQ per sample
+
+    def input_function(self):
+        """``tau(t, q=None, u=None) -> (k,)``: a cubic spline through the samples, to drive
+        :func:`~loopdyn.simulate` with the computed inputs."""
+        spline = CubicSpline(self.t, self.tau, axis=0)
+        return lambda t, q=None, u=None: spline(t)
+
+    def extremes(self) -> dict:
+        """``{input: (min, t_min, max, t_max)}``."""
+        out = {}
+        for j, name in enumerate(self.input_names):
+            i, k = int(np.argmin(self.tau[:, j])), int(np.argmax(self.tau[:, j]))
+            out[name] = (self.tau[i, j], self.t[i], self.tau[k, j], self.t[k])
+        return out
+
+
+def inverse_kinematics(model, trajectory, times, q_guess=None, progress=None) -> KinematicsResult:
+    """Solve all coordinates, speeds and accelerations along ``trajectory`` sampled at ``times``.
+
+    The branch is the one reached from ``q_guess`` (default: the reference assembly) at the
+    first sample and kept by continuation: each sample starts from a second-order Taylor
+    step of the previous one.
+    """
+    times = np.asarray(times, dtype=float)
+    ind = resolve_indices(model, trajectory.names)
+    free = [i for i in range(model.n) if i not in ind]
+    qi, ui, udi = trajectory.sample(times)
+    N = len(times)
+    q = np.zeros((N, model.n))
+    res = np.zeros(N)
+    guess = np.array(model.guess if q_guess is None else q_guess, dtype=float)
+    guess[ind] = qi[0]
+    q[0] = assemble(model, guess, fixed=ind, t=times[0])
+    u_prev = ud_prev = None
+    for k in range(N):
+        if k:
+            dt = times[k] - times[k - 1]
+            guess = q[k - 1] + dt * u_prev + 0.5 * dt * dt * ud_prev  # continuation keeps the branch
+            guess[ind] = qi[k]
+            q[k], res[k], it = newton(model, guess, free, times[k])
+            if not res[k] <= 1e-10:
+                raise AssemblyError(res[k], q[k], it, model.coordinate_names, f" at sample {k}, t = {times[k]:.6g} s")
+        u_prev = velocities(model, q[k], ui[k], ind, times[k])
+        ud_prev = accelerations(model, q[k], u_prev, udi[k], ind, times[k])
+        if progress and (k % max(1, N // 10) == 0 or k == N - 1):
+            progress(f"inverse kinematics: sample {k + 1}/{N}")
+    u = velocities(model, q, ui, ind, times)
+    ud = accelerations(model, q, u, udi, ind, times)
+    res = np.linalg.norm(model.position(q, times)[0], axis=-1) if model.m_h else np.zeros(N)
+    return KinematicsResult(times, q, u, ud, tuple(model.coordinate_names),
+                            tuple(model.coordinate_names[i] for i in ind), res)
+
+
+def inverse_dynamics(model, t, q=None, u=None, ud=None, independent=None, cond_limit=1e10) -> InverseDynamicsResult:
+    """Inputs ``τ`` from ``BᵀQ τ = Bᵀ(M u̇ + h)`` (eq. 19), batched over samples.
+
+    Give a :class:`KinematicsResult` as ``t`` or arrays ``t`` (N,), ``q``, ``u``, ``ud`` (N, n).
+    ``independent``: names of the independent speeds for ``B`` (the result does not depend on
+    it); default the actuator coordinates when they are independent.  With more inputs than
+    degrees of freedom the minimum-norm ``τ`` is returned.
+    """
+    if isinstance(t, KinematicsResult):
+        t, q, u, ud = t.t, t.q, t.u, t.ud
+    t, q, u, ud = (np.atleast_1d(np.asarray(x, dtype=float)) for x in (t, q, u, ud))
+    q, u, ud = (np.atleast_2d(x) for x in (q, u, ud))
+    p, k = model.n - model.m, model.k
+    if k < p:
+        raise UnderactuatedError(p, k, f" in {model.name!r} (inputs: {', '.join(model.input_names) or 'none'})")
+    ind = resolve_indices(model, independent) if independent is not None else default_independent(model, q[0], t[0])
+    M, h, Q = model.dynamics(q, u, t)[:3]
+    P = partition(model, q, ind, t)
+    BT = np.swapaxes(P.B, -1, -2)
+    A = BT @ Q                                                             # (N, p, k)
+    b = np.einsum("...ij,...j->...i", BT, np.einsum("...ij,...j->...i", M, ud) + h)
+    s = np.linalg.svd(A, compute_uv=False)
+    cond = s[..., 0] / np.where(s[..., -1] > 0, s[..., -1], np.finfo(float).tiny) if p else np.ones(len(t))
+    if p and k > p:
+        cond = s[..., 0] / np.where(s[..., p - 1] > 0, s[..., p - 1], np.finfo(float).tiny)
+    bad = np.flatnonzero(~(cond < cond_limit))
+    if bad.size:
+        i = int(bad[0])
+        raise SingularConfigurationError("BᵀQ (inputs against independent motions)", cond[i], q[i],
+                                         sample=i, t=float(t[i]), names=model.coordinate_names)
+    tau = np.linalg.solve(A, b[..., None])[..., 0] if k == p else np.einsum("...ij,...j->...i", np.linalg.pinv(A), b)
+    return InverseDynamicsResult(t, q, u, ud, tau, tuple(model.coordinate_names), tuple(model.input_names),
+                                 tuple(model.coordinate_names[i] for i in ind), cond)

@@ -1,0 +1,133 @@
+"""Velocity and acceleration analysis: the partition ``u = B ū + d`` (eq. 12), done numerically.
+
+``Ĵ`` is the m×m block of ``J`` on the dependent speeds; ``B`` comes from one LU solve
+of it per sample (batched over a leading axis), never from a symbolic inverse.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+
+from ..errors import ModelError, SingularConfigurationError
+
+COND_LIMIT = 1e10
+
+
+@dataclass(frozen=True)
+class Partition:
+    """``u = B ū + d``: ``B`` (…, n, p), ``d`` (…, n), ``cond`` (…,) the condition number of ``Ĵ``."""
+
+    independent: tuple
+    dependent: tuple
+    B: np.ndarray
+    d: np.ndarray
+    cond: np.ndarray
+
+
+def resolve_indices(model, independent) -> list:
+    """Indices from names (or indices), checked against the model."""
+    if independent is None:
+        return None
+    out = []
+    for x in independent:
+        out.append(int(x) if isinstance(x, (int, np.integer)) else model.index([x])[0])
+    if len(set(out)) != len(out):
+        raise ModelError(f"independent set {list(independent)} repeats a coordinate")
+    return out
+
+
+def best_dependent(J: np.ndarray, m: int) -> list:
+    """The m columns of ``J`` that make the best-conditioned ``Ĵ`` (QR with column pivoting)."""
+    if m == 0:
+        return []
+    _, _, piv = scipy.linalg.qr(J, pivoting=True, mode="economic")
+    return sorted(int(i) for i in piv[:m])
+
+
+def choose_independent(model, q, t=0.0, prefer=None) -> list:
+    """An independent set of speeds at ``q``: ``prefer`` (names) when ``Ĵ`` is well conditioned there,
+    otherwise the best-conditioned set found by pivoted QR."""
+    J = model.velocity(q, t)[0]
+    n, m = model.n, model.m
+    if prefer is not None:
+        ind = resolve_indices(model, prefer)
+        dep = [i for i in range(n) if i not in ind]
+        if len(dep) == m and np.linalg.cond(J[:, dep]) < 1e8:
+            return ind
+    dep = best_dependent(J, m)
+    return [i for i in range(n) if i not in dep]
+
+
+def default_independent(model, q, t=0.0) -> list:
+    """Actuator coordinates if they form an independent set, else end-effector ones, else the best set."""
+    for role in ("actuator", "end_effector"):
+        names = [nm for nm, r in zip(model.coordinate_names, model.roles) if r == role]
+        if len(names) == model.n - model.m:
+            ind = choose_independent(model, q, t, names)
+            if [model.coordinate_names[i] for i in ind] == names:
+                return ind
+    return choose_independent(model, q, t)
+
+
+def _split(model, independent):
+    ind = resolve_indices(model, independent)
+    dep = [i for i in range(model.n) if i not in ind]
+    if len(dep) != model.m:
+        raise ModelError(f"{len(ind)} independent speeds given ({[model.coordinate_names[i] for i in ind]}); "
+                         f"the model has n - m = {model.n - model.m}")
+    return ind, dep
+
+
+def _solve_dependent(Jhat, rhs, q, what="Ĵ (dependent-speed block of J)", names=None, check=True):
+    if not check:
+        return np.linalg.solve(Jhat, rhs), None
+    cond = np.linalg.cond(Jhat) if Jhat.shape[-1] else np.ones(Jhat.shape[:-2])
+    bad = np.flatnonzero(~(np.atleast_1d(cond) < COND_LIMIT))
+    if bad.size:
+        i = int(bad[0])
+        qs = np.atleast_2d(q)[i]
+        raise SingularConfigurationError(what, np.atleast_1d(cond)[i], qs,
+                                         sample=i if np.ndim(cond) else None, names=names)
+    return np.linalg.solve(Jhat, rhs), cond
+
+
+def partition(model, q, independent, t=0.0, check=True) -> Partition:
+    """``B`` and ``d`` of eq. (12) at ``q`` (n,) or (N, n) for the named independent speeds.
+
+    ``check``: measure ``cond(Ĵ)`` and raise :class:`SingularConfigurationError` above the limit
+    (an integrator that monitors conditioning itself passes False).
+    """
+    ind, dep = _split(model, independent)
+    J, w = model.velocity(q, t)[:2]
+    Jhat = J[..., :, dep]
+    rhs = np.concatenate([-J[..., :, ind], -w[..., :, None]], axis=-1)
+    X, cond = _solve_dependent(Jhat, rhs, q, names=model.coordinate_names, check=check)
+    shape = J.shape[:-2]
+    B = np.zeros(shape + (model.n, len(ind)))
+    d = np.zeros(shape + (model.n,))
+    B[..., ind, range(len(ind))] = 1.0
+    B[..., dep, :] = X[..., :, :-1]
+    d[..., dep] = X[..., :, -1]
+    return Partition(tuple(ind), tuple(dep), B, d, cond)
+
+
+def velocities(model, q, u_ind, independent, t=0.0) -> np.ndarray:
+    """All speeds ``u`` (…, n) from the independent ones ``ū`` (…, p): eq. (12)."""
+    P = partition(model, q, independent, t)
+    return np.einsum("...ij,...j->...i", P.B, np.asarray(u_ind, dtype=float)) + P.d
+
+
+def accelerations(model, q, u, ud_ind, independent, t=0.0) -> np.ndarray:
+    """All ``u̇`` (…, n) from the independent ones: ``J u̇ + (J̇u + ẇ) = 0``."""
+    ind, dep = _split(model, independent)
+    J = model.velocity(q, t)[0]
+    bias = model.bias(q, u, t)
+    ud_ind = np.asarray(ud_ind, dtype=float)
+    rhs = -bias - np.einsum("...ij,...j->...i", J[..., :, ind], ud_ind)
+    X, _ = _solve_dependent(J[..., :, dep], rhs[..., None], q, names=model.coordinate_names)
+    ud = np.zeros(np.shape(bias)[:-1] + (model.n,))
+    ud[..., ind] = ud_ind
+    ud[..., dep] = X[..., 0]
+    return ud

@@ -1,0 +1,50 @@
+"""Prescribed motions of the independent coordinates -> samples of ``q̄, ū, u̇̄``.
+
+With the default speeds (``u = q̇``) the independent speeds are the time derivatives
+of the independent coordinates, which is what :meth:`Trajectory.sample` returns.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import sympy as sp
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """Motion of ``names`` (independent coordinates): each a function of time [s].
+
+    ``position``, ``velocity`` and ``acceleration`` map ``t`` (N,) to arrays (N, p).
+    """
+
+    names: tuple
+    position: object
+    velocity: object
+    acceleration: object
+    duration: float = 1.0
+
+    @classmethod
+    def from_expressions(cls, exprs: dict, t: sp.Symbol | None = None, duration: float = 1.0) -> "Trajectory":
+        """From SymPy expressions in ``t``, differentiated exactly (``{'q2': 2*pi*t}``)."""
+        t = t if t is not None else sp.Symbol("t", real=True)
+        names = tuple(exprs)
+        X = [sp.sympify(exprs[k]) for k in names]
+        fns = [sp.lambdify(t, [sp.diff(x, t, order) for x in X], "numpy") for order in range(3)]
+
+        def wrap(fn):
+            def call(times):
+                times = np.asarray(times, dtype=float)
+                cols = [np.broadcast_to(np.asarray(c, dtype=float), times.shape) for c in fn(times)]
+                return np.stack(cols, axis=-1)
+            return call
+        return cls(names, *(wrap(f) for f in fns), duration=duration)
+
+    def sample(self, times):
+        """``(q̄, q̄̇, q̄̈)``, each (N, p), at ``times`` (N,)."""
+        return self.position(times), self.velocity(times), self.acceleration(times)
+
+
+def quintic(sigma):
+    """The rest-to-rest blend ``s(σ) = 10σ³ - 15σ⁴ + 6σ⁵`` (0 -> 1 with zero end rates)."""
+    return 10 * sigma**3 - 15 * sigma**4 + 6 * sigma**5
