@@ -59,34 +59,28 @@ def _is_zero_numerically(expr, symbols, rng, trials: int = 4) -> bool:
     return True
 
 
-def _trivial_pair(expr, coords: list, priority: dict, values: dict):
-    """For ``a q_i + b q_j + c`` with ``|a| = |b|`` return ``(eliminated, replacement)``, else None."""
+def _trivial_pair(expr, coords: list, priority: dict):
+    """For ``a q_i + b q_j + c`` with ``|a| = |b|`` constant, return ``(eliminated, replacement)``."""
     present = [q for q in coords if q in expr.free_symbols]
-    if len(present) != 2:
+    if len(present) != 2 or not expr.is_polynomial(*present):
         return None
     poly = sp.Poly(sp.expand(expr), *present)
     if poly.total_degree() != 1:
         return None
     a, b = (poly.coeff_monomial(q) for q in present)
     c = sp.expand(expr - a * present[0] - b * present[1])
-    if any(s in coords for s in c.free_symbols) or a.free_symbols or b.free_symbols:
+    if a.free_symbols or b.free_symbols or any(s in coords for s in c.free_symbols) or abs(a) != abs(b):
         return None
-    if not (abs(float(a)) == abs(float(b)) and a != 0):
-        return None
-    # eliminate the lower-priority coordinate (auxiliary first, then the later-declared)
-    elim, keep = sorted(present, key=lambda s: priority[s])[0], None
-    keep = present[1] if elim == present[0] else present[0]
-    ca, ck = (a, b) if elim == present[0] else (b, a)
-    return elim, sp.expand(-(ck * keep + c) / ca)
+    # the coordinate eliminated is the least important: auxiliary first, then the later declared
+    (elim, ce), (keep, ck) = sorted(zip(present, (a, b)), key=lambda pair: priority[pair[0]])
+    return elim, sp.expand(-(ck * keep + c) / ce)
 
 
 def eliminate_trivial(rows: list[Row], mech: Mechanism, rng):
     """Drop identically-zero rows and eliminate trivial ones; returns (rows, substitutions, report)."""
     coords = [c.symbol for c in mech.coordinates]
-    order = {c.symbol: (ROLES[::-1].index(c.role), -i) for i, c in enumerate(mech.coordinates)}
-    # priority: auxiliary (index 0 after the reversal) is eliminated first, later-declared first
-    priority = {s: (order[s][0], order[s][1]) for s in coords}
-    values = mech.parameter_values()
+    # sort key: auxiliary before actuator before end-effector, later-declared first
+    priority = {c.symbol: (ROLES[::-1].index(c.role), -i) for i, c in enumerate(mech.coordinates)}
     everything = coords + [p.symbol for p in mech.parameters] + [mech.t]
     subs, eliminated, zero = {}, [], []
     pending = list(rows)
@@ -99,7 +93,7 @@ def eliminate_trivial(rows: list[Row], mech: Mechanism, rng):
             if _is_zero_numerically(expr, everything, rng):
                 zero.append(row.label)
                 continue
-            pair = _trivial_pair(expr, [q for q in coords if q not in subs], priority, values)
+            pair = _trivial_pair(expr, [q for q in coords if q not in subs], priority)
             if pair is not None:
                 elim, repl = pair
                 subs = {k: v.xreplace({elim: repl}) for k, v in subs.items()}

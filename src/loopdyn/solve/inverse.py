@@ -111,10 +111,9 @@ def inverse_dynamics(model, t, q=None, u=None, ud=None, independent=None, cond_l
     BT = np.swapaxes(P.B, -1, -2)
     A = BT @ Q                                                             # (N, p, k)
     b = np.einsum("...ij,...j->...i", BT, np.einsum("...ij,...j->...i", M, ud) + h)
-    s = np.linalg.svd(A, compute_uv=False)
-    cond = s[..., 0] / np.where(s[..., -1] > 0, s[..., -1], np.finfo(float).tiny) if p else np.ones(len(t))
-    if p and k > p:
-        cond = s[..., 0] / np.where(s[..., p - 1] > 0, s[..., p - 1], np.finfo(float).tiny)
+    s = np.linalg.svd(A, compute_uv=False)                                 # (N, min(p, k))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        cond = np.where(s[..., p - 1] > 0, s[..., 0] / s[..., p - 1], np.inf) if p else np.ones(len(t))
     bad = np.flatnonzero(~(cond < cond_limit))
     if bad.size:
         i = int(bad[0])
