@@ -56,33 +56,42 @@ class _Stop(Exception):
 class _Partitioned:
     """Right-hand side in the independent variables ``y = [q_I, u_I]`` of one partition."""
 
-    def __init__(self, model, tau, q, ind_q, ind_u, tol):
+    def __init__(self, model, tau, q, ind_q, ind_u, tol, t):
         self.model, self.tau, self.tol = model, tau, tol
         self.ind_q, self.ind_u = ind_q, ind_u
         self.dep_q = [i for i in range(model.n) if i not in ind_q]
-        self.q_last = np.array(q, dtype=float)
         self.nfev = 0
+        self.accept(t, np.array(q, dtype=float), np.zeros(model.n))
+
+    def accept(self, t, q, qd):
+        """Newton starts from here: trial stages of a step never move the reference, so a stage
+        that strays onto another assembly branch cannot drag the solution along."""
+        self.t_ref, self.q_ref, self.qd_ref = t, q, qd
 
     def state(self, t, y):
         """Full ``q`` and ``u`` from the independent ones (Newton, then eq. 12)."""
         model = self.model
         nq = len(self.ind_q)
-        q = self.q_last.copy()
+        q = self.q_ref + (t - self.t_ref) * self.qd_ref
         q[self.ind_q] = y[:nq]
         if model.m_h:
             q, r, it = newton(model, q, self.dep_q, t, tol=self.tol, max_iter=20)
             if not r <= 100 * self.tol:
                 raise SingularConfigurationError("the position constraints (Newton failed, |f| = "
                                                  f"{r:.2e})", np.inf, q, t=t, names=model.coordinate_names)
-        self.q_last = q
         P = partition(model, q, self.ind_u, t, check=False)
         u = P.B @ y[nq:] + P.d
         return q, u, P
 
     def __call__(self, t, y):
         self.nfev += 1
-        q, u, P = self.state(t, y)
-        qd, ud = _accelerations(self.model, q, u, self.tau(t, q, u), t, P.B)
+        try:
+            q, u, P = self.state(t, y)
+            qd, ud = _accelerations(self.model, q, u, self.tau(t, q, u), t, P.B)
+        except SingularConfigurationError:
+            # a trial stage off the reachable set: NaN makes the integrator reject the step and
+            # shrink it; a real singularity is caught at the accepted states
+            return np.full(len(y), np.nan)
         return np.concatenate([qd[self.ind_q], ud[self.ind_u]])
 
 
@@ -161,7 +170,7 @@ def simulate(model, t_span, q0, u0=None, tau=None, t_eval=None, method="DOP853",
         out_t.append(t0), out_q.append(q.copy()), out_u.append(u.copy())
         next_out = 1 if t_eval is not None else 0
     while t < t1:
-        rhs = _Partitioned(model, fun_tau, q, ind_q, ind_u, tol=1e-13 * max(1.0, np.abs(q).max()))
+        rhs = _Partitioned(model, fun_tau, q, ind_q, ind_u, tol=1e-13 * max(1.0, np.abs(q).max()), t=t)
         y0 = np.concatenate([q[ind_q], u[ind_u]])
         solver = _METHODS[method](rhs, t, y0, t1, rtol=rtol, atol=atol, max_step=max_step)
         repartition = False
@@ -178,6 +187,7 @@ def simulate(model, t_span, q0, u0=None, tau=None, t_eval=None, method="DOP853",
                         out_t.append(t_eval[next_out]), out_q.append(qk), out_u.append(uk)
                         next_out += 1
                 q, u, P = rhs.state(solver.t, solver.y)
+                rhs.accept(solver.t, q, _accelerations(model, q, u, fun_tau(solver.t, q, u), solver.t, P.B)[0])
                 if t_eval is None:
                     out_t.append(solver.t), out_q.append(q), out_u.append(u)
                 t = solver.t
