@@ -115,6 +115,7 @@ class NumericModel:
         self.speed_names = [str(u) for u in model.speeds]
         self.input_names = model.input_names
         self.roles = model.roles
+        self.coordinate_units, self.input_units = model.units, model.input_units
         self.n, self.m, self.m_h, self.k = model.n, model.m, model.f.shape[0], len(model.inputs)
         self.params = self._parameter_values(model, params or {})
         self.guess = model.guess.copy()

@@ -167,6 +167,10 @@ class Actuator:
     direction: sp.Matrix | None = None  # unit direction / axis in base components
     reaction: str | None = None
     reaction_point: sp.Matrix | None = None
+    unit: str = ""
+
+
+_DUAL_UNIT = {"m": "N", "rad": "N m"}
 
 
 def _vec3(value, what: str) -> sp.Matrix:
@@ -404,15 +408,22 @@ class Mechanism:
         self.loads.append(JointDamper(name or f"damper_{g}", g, c))
 
     def actuator(self, name: str, joint=None, frame: str | None = None, direction=None, point=(0, 0, 0),
-                 torque: bool = False, reaction: str | None = None, reaction_point=(0, 0, 0)) -> sp.Symbol:
+                 torque: bool = False, reaction: str | None = None, reaction_point=(0, 0, 0),
+                 unit: str | None = None) -> sp.Symbol:
         """Declare an input ``τ``: along a joint variable (``joint=``), or as a force along ``direction``
-        at ``point`` of ``frame`` (a torque about ``direction`` when ``torque=True``)."""
+        at ``point`` of ``frame`` (a torque about ``direction`` when ``torque=True``).
+
+        ``unit`` defaults to N or N m: dual to the joint coordinate's unit, or by kind.
+        """
         self._check_new_name(name)
         sym = sp.Symbol(name, real=True)
         if joint is not None:
             g = sp.sympify(joint)
             self._check_symbols([g], f"actuator {name!r}")
-            act = Actuator(name, sym, "joint", variable=g)
+            if unit is None:
+                units = {c.unit for c in self.coordinates if c.symbol in g.free_symbols}
+                unit = _DUAL_UNIT.get(units.pop(), "") if len(units) == 1 else ""
+            act = Actuator(name, sym, "joint", variable=g, unit=unit)
         else:
             if frame is None or direction is None:
                 raise ModelError(f"actuator {name!r}: give joint=, or frame= and direction=")
@@ -423,7 +434,8 @@ class Mechanism:
             self._check_symbols([d], f"actuator {name!r}")
             act = Actuator(name, sym, "torque" if torque else "force", frame=frame,
                            point=_vec3(point, "actuator point"), direction=d, reaction=reaction,
-                           reaction_point=_vec3(reaction_point, "actuator reaction point"))
+                           reaction_point=_vec3(reaction_point, "actuator reaction point"),
+                           unit=unit if unit is not None else ("N m" if torque else "N"))
         self.actuators.append(act)
         return sym
 

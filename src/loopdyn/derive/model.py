@@ -36,7 +36,9 @@ class SymbolicModel:
     coordinates: tuple            # SymPy symbols q, in order
     speeds: tuple                 # SymPy symbols u
     roles: tuple                  # role of each coordinate
+    units: tuple                  # SI unit of each coordinate ('m', 'rad', …)
     inputs: tuple                 # SymPy symbols τ
+    input_units: tuple            # SI unit of each input ('N', 'N m', …)
     t: sp.Symbol
     parameters: dict              # symbol -> default value
     f: sp.Matrix
@@ -190,7 +192,8 @@ def derive(mech: Mechanism, seed: int = 0, progress=None) -> "SymbolicModel":
     timings["kane"] = time.perf_counter() - t0 - timings["constraints"] - timings["kinematics"]
     return SymbolicModel(
         name=mech.name, coordinates=tuple(q), speeds=tuple(u), roles=tuple(c.role for c in coords),
-        inputs=tuple(a.symbol for a in mech.actuators), t=mech.t,
+        units=tuple(c.unit for c in coords), inputs=tuple(a.symbol for a in mech.actuators),
+        input_units=tuple(a.unit for a in mech.actuators), t=mech.t,
         parameters={p.symbol: p.value for p in mech.parameters},
         f=f, Phi_q=Phi_q, J=J, w=w, bias=bias, V=V, wk=wk, M=terms.M, h=terms.h, Q=terms.Q,
         U=terms.U, dissipation=terms.dissipation, points=points, segments=segments, ee_partials=ee,

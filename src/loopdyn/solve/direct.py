@@ -150,6 +150,7 @@ def simulate(model, t_span, q0, u0=None, tau=None, t_eval=None, method="DOP853",
     t_eval: output times (default: every accepted step).
     independent: names of the independent coordinates to start with (default: best conditioned);
     the partition is re-chosen whenever ``cond(Ĵ)`` exceeds ``cond_limit``.
+    progress: optional callable receiving a line at every tenth of the interval.
     """
     t0, t1 = map(float, t_span)
     fun_tau = _input_function(tau, model.k)
@@ -165,7 +166,7 @@ def simulate(model, t_span, q0, u0=None, tau=None, t_eval=None, method="DOP853",
     next_out = 0
     partitions = [(t0, tuple(model.coordinate_names[i] for i in ind_q))]
     status, message, nfev = "finished", "reached the end of the interval", 0
-    t = t0
+    t, next_report = t0, t0
     if t_eval is None or (t_eval.size and t_eval[0] <= t0):
         out_t.append(t0), out_q.append(q.copy()), out_u.append(u.copy())
         next_out = 1 if t_eval is not None else 0
@@ -191,8 +192,9 @@ def simulate(model, t_span, q0, u0=None, tau=None, t_eval=None, method="DOP853",
                 if t_eval is None:
                     out_t.append(solver.t), out_q.append(q), out_u.append(u)
                 t = solver.t
-                if progress:
-                    progress(t)
+                if progress and t >= next_report:
+                    progress(f"direct dynamics: t = {t:.3g} s of {t1:.3g} s")
+                    next_report += (t1 - t0) / 10
                 Phi = model.position(q, t)[1]
                 dep = [i for i in range(model.n) if i not in ind_q]
                 if t < t1 and model.m_h and np.linalg.cond(Phi[:, dep]) > cond_limit:

@@ -1,0 +1,27 @@
+"""`loopdyn demo` end to end: exit code, summary, figures and the 1 ms inverse-dynamics CSV."""
+import numpy as np
+
+import loopdyn as ld
+from loopdyn.cli import main
+from loopdyn.io import read_csv
+
+
+def test_demo_writes_figures_and_csv(tmp_path, capsys):
+    out = tmp_path / "demo"
+    assert main(["demo", "--out", str(out), "--quiet"]) == 0
+    text = capsys.readouterr().out
+    assert "degrees of freedom p = 3" in text and "3 translations, 0 rotations" in text
+    assert "forward round trip" in text and str(out.resolve()) in text
+    for name in ("fig5_path.png", "fig6_tau1_tau2.png", "fig7_tau3.png"):
+        assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    names, units, table = read_csv(out / "inverse_dynamics.csv")
+    coords = ["q1", "q2", "q3", "theta1", "theta2", "alpha1", "beta1", "alpha2", "beta2", "phi", "s"]
+    assert names[:12] == ["t"] + coords and names[-3:] == ["tau1", "tau2", "tau3"]
+    assert units[0] == "s" and units[-3:] == ["N m", "N m", "N"] and units[1] == "m" and units[4] == "rad"
+    assert table.shape[0] == 1001 and np.allclose(np.diff(table[:, 0]), 1e-3)
+    assert table[0, -3:] == __import__("pytest").approx([-0.505779, 0.505779, 0.0], abs=1e-6)
+    # the CSV holds the API's numbers
+    model = ld.compile(ld.derive(ld.examples.rss_ppap()))
+    kin = ld.inverse_kinematics(model, ld.examples.rss_ppap_trajectory(), table[::100, 0])
+    tau = ld.inverse_dynamics(model, kin).tau
+    assert np.allclose(table[::100, -3:], tau, rtol=1e-10, atol=1e-12)
