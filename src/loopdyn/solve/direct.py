@@ -22,7 +22,7 @@ from scipy.integrate import BDF, DOP853, LSODA, RK23, RK45, Radau
 
 from ..errors import LoopdynError, SingularConfigurationError
 from .assembly import assemble, newton
-from .partition import best_dependent, partition, resolve_indices
+from .partition import best_dependent, conditioning, partition, resolve_indices
 
 
 _METHODS = {"DOP853": DOP853, "RK45": RK45, "RK23": RK23, "Radau": Radau, "BDF": BDF, "LSODA": LSODA}
@@ -130,95 +130,126 @@ def _input_function(tau, k):
 
 
 def _choose(model, q, t, prefer=None):
-    """Independent coordinates (from ``∂f/∂q``) and speeds (from ``J``), best conditioned."""
-    if prefer is not None:
-        ind = resolve_indices(model, prefer)
-        return ind, ind
+    """Independent coordinates (from ``∂f/∂q``) and speeds (from ``J``), best conditioned unless
+    ``prefer`` names them; also the conditioning of the coordinate partition."""
     Phi = model.position(q, t)[1]
-    J = model.velocity(q, t)[0]
-    dep_q, dep_u = best_dependent(Phi, model.m_h), best_dependent(J, model.m)
-    return ([i for i in range(model.n) if i not in dep_q], [i for i in range(model.n) if i not in dep_u])
+    if prefer is not None:
+        ind_q = ind_u = resolve_indices(model, prefer)
+    else:
+        dep_q, dep_u = best_dependent(Phi, model.m_h), best_dependent(model.velocity(q, t)[0], model.m)
+        ind_q = [i for i in range(model.n) if i not in dep_q]
+        ind_u = [i for i in range(model.n) if i not in dep_u]
+    return ind_q, ind_u, _kappa(model, q, t, ind_q, ind_u)
+
+
+def _kappa(model, q, t, ind_q, ind_u) -> float:
+    """Conditioning of a partition: the worse of the coordinate and the speed partitions."""
+    dep = lambda ind: [i for i in range(model.n) if i not in ind]  # noqa: E731
+    kq = float(conditioning(model.position(q, t)[1], dep(ind_q))) if model.m_h else 1.0
+    ku = float(conditioning(model.velocity(q, t)[0], dep(ind_u))) if model.m else 1.0
+    return max(kq, ku)
+
+
+class _Recorder:
+    """Output samples: every accepted step, or the requested times from the dense output."""
+
+    def __init__(self, t_eval, t0):
+        self.t_eval = None if t_eval is None else np.asarray(t_eval, dtype=float)
+        self.t, self.q, self.u = [], [], []
+        self.next = 0 if self.t_eval is None else int(np.searchsorted(self.t_eval, t0))
+
+    def add(self, t, q, u):
+        self.t.append(t), self.q.append(q), self.u.append(u)
+
+    def step(self, solver, rhs, q, u):
+        if self.t_eval is None:
+            self.add(solver.t, q, u)
+            return
+        dense = solver.dense_output()
+        while self.next < len(self.t_eval) and self.t_eval[self.next] <= solver.t:
+            tk = self.t_eval[self.next]
+            self.add(tk, *rhs.state(tk, dense(tk))[:2])
+            self.next += 1
+
+
+def _segment(model, rhs, solver, t1, limit, rec, report):
+    """Step one partition until the end, a conditioning above ``limit`` ('repartition'), or a failure."""
+    while solver.status == "running":
+        msg = solver.step()
+        if solver.status == "failed":
+            return "failed", f"integrator failed at t = {solver.t:.6g} s: {msg}"
+        q, u, P = rhs.state(solver.t, solver.y)
+        rhs.accept(solver.t, q, _accelerations(model, q, u, rhs.tau(solver.t, q, u), solver.t, P.B)[0])
+        rec.step(solver, rhs, q, u)
+        report(solver.t)
+        if solver.t < t1 and _kappa(model, q, solver.t, rhs.ind_q, rhs.ind_u) > limit:
+            return "repartition", ""
+    return "finished", "reached the end of the interval"
 
 
 def simulate(model, t_span, q0, u0=None, tau=None, t_eval=None, method="DOP853", rtol=1e-10, atol=1e-12,
-             independent=None, cond_limit=1e4, max_step=np.inf, progress=None) -> SimulationResult:
+             independent=None, cond_limit=20.0, max_step=np.inf, progress=None) -> SimulationResult:
     """Integrate the direct dynamics from ``t_span[0]`` to ``t_span[1]`` [s].
 
     q0: (n,) initial coordinates; the independent ones are kept and the others assembled.
     u0: (n,) initial speeds (the independent ones are kept), default rest.
     tau: inputs: None (zero), a constant (k,), or a callable ``tau(t, q, u) -> (k,)``.
     t_eval: output times (default: every accepted step).
-    independent: names of the independent coordinates to start with (default: best conditioned);
-    the partition is re-chosen whenever ``cond(Ĵ)`` exceeds ``cond_limit``.
+    independent: names of the independent coordinates to start with (default: best conditioned).
+    cond_limit: the partition is re-chosen when ``σ_max(J)/σ_min(Ĵ)`` (of the coordinate or the
+    speed partition) exceeds this (or four
+    times its value at the start of the segment, whichever is larger); the run stops as
+    singular when no partition is better than 1e8.
     progress: optional callable receiving a line at every tenth of the interval.
     """
     t0, t1 = map(float, t_span)
     fun_tau = _input_function(tau, model.k)
     q = np.asarray(q0, dtype=float)
-    ind_q, ind_u = _choose(model, q, t0, independent)
+    ind_q, ind_u, kappa = _choose(model, q, t0, independent)
     if model.m_h:
         q = assemble(model, q, fixed=ind_q, t=t0)
     u = np.zeros(model.n) if u0 is None else np.asarray(u0, dtype=float)
     P0 = partition(model, q, ind_u, t0)
     u = P0.B @ u[ind_u] + P0.d
-    out_t, out_q, out_u = [], [], []
-    t_eval = None if t_eval is None else np.asarray(t_eval, dtype=float)
-    next_out = 0
-    partitions = [(t0, tuple(model.coordinate_names[i] for i in ind_q))]
-    status, message, nfev = "finished", "reached the end of the interval", 0
-    t, next_report = t0, t0
-    if t_eval is None or (t_eval.size and t_eval[0] <= t0):
-        out_t.append(t0), out_q.append(q.copy()), out_u.append(u.copy())
-        next_out = 1 if t_eval is not None else 0
+    rec = _Recorder(t_eval, t0)
+    if rec.t_eval is None or (rec.t_eval.size and rec.t_eval[0] <= t0):
+        rec.add(t0, q.copy(), u.copy())
+        rec.next += rec.t_eval is not None
+    marks = iter(np.linspace(t0, t1, 11)[1:])
+    mark = [next(marks)]
+
+    def report(t):
+        while progress and t >= mark[0]:
+            progress(f"direct dynamics: t = {t:.3g} s of {t1:.3g} s")
+            mark[0] = next(marks, np.inf)
+
+    t, nfev, partitions = t0, 0, []
+    status, message = "finished", "reached the end of the interval"
     while t < t1:
+        if kappa > 1e8:
+            status, message = "singular", (f"stopped at t = {t:.6g} s: no independent set of coordinates is "
+                                           f"well conditioned (best {kappa:.3g})")
+            break
+        partitions.append((t, tuple(model.coordinate_names[i] for i in ind_q)))
         rhs = _Partitioned(model, fun_tau, q, ind_q, ind_u, tol=1e-13 * max(1.0, np.abs(q).max()), t=t)
-        y0 = np.concatenate([q[ind_q], u[ind_u]])
-        solver = _METHODS[method](rhs, t, y0, t1, rtol=rtol, atol=atol, max_step=max_step)
-        repartition = False
+        solver = _METHODS[method](rhs, t, np.concatenate([q[ind_q], u[ind_u]]), t1, rtol=rtol, atol=atol,
+                                  max_step=max_step)
         try:
-            while solver.status == "running":
-                msg = solver.step()
-                if solver.status == "failed":
-                    status, message = "failed", f"integrator failed at t = {solver.t:.6g} s: {msg}"
-                    break
-                if t_eval is not None:
-                    dense = solver.dense_output()
-                    while next_out < len(t_eval) and t_eval[next_out] <= solver.t:
-                        qk, uk, _ = rhs.state(t_eval[next_out], dense(t_eval[next_out]))
-                        out_t.append(t_eval[next_out]), out_q.append(qk), out_u.append(uk)
-                        next_out += 1
-                q, u, P = rhs.state(solver.t, solver.y)
-                rhs.accept(solver.t, q, _accelerations(model, q, u, fun_tau(solver.t, q, u), solver.t, P.B)[0])
-                if t_eval is None:
-                    out_t.append(solver.t), out_q.append(q), out_u.append(u)
-                t = solver.t
-                if progress and t >= next_report:
-                    progress(f"direct dynamics: t = {t:.3g} s of {t1:.3g} s")
-                    next_report += (t1 - t0) / 10
-                Phi = model.position(q, t)[1]
-                dep = [i for i in range(model.n) if i not in ind_q]
-                if t < t1 and model.m_h and np.linalg.cond(Phi[:, dep]) > cond_limit:
-                    repartition = True
-                    break
+            status, message = _segment(model, rhs, solver, t1, max(cond_limit, 4 * kappa), rec, report)
         except SingularConfigurationError as exc:
             status, message = "singular", f"stopped at a singular configuration: {exc}"
         except LoopdynError as exc:
             status, message = "failed", str(exc)
         nfev += rhs.nfev
-        if status != "finished" or solver.status == "failed":
+        if status != "repartition":
             break
-        if repartition:
-            new_q, new_u = _choose(model, q, t)
-            if new_q == ind_q:
-                status, message = "singular", (f"stopped at t = {t:.6g} s: no independent set of coordinates "
-                                               f"keeps cond(Ĵ) below {cond_limit:g}")
-                break
-            ind_q, ind_u = new_q, new_u
-            partitions.append((t, tuple(model.coordinate_names[i] for i in ind_q)))
-    q_arr = np.array(out_q).reshape(-1, model.n)
-    u_arr = np.array(out_u).reshape(-1, model.n)
-    t_arr = np.array(out_t)
-    tau_arr = np.array([fun_tau(tk, qk, uk) for tk, qk, uk in zip(t_arr, q_arr, u_arr)]).reshape(-1, model.k)
+        t = solver.t
+        q, u = rhs.state(t, solver.y)[:2]
+        ind_q, ind_u, kappa = _choose(model, q, t)
+    status = "finished" if status == "repartition" else status
+    t_arr = np.array(rec.t)
+    q_arr, u_arr = (np.array(x).reshape(-1, model.n) for x in (rec.q, rec.u))
+    tau_arr = np.array([fun_tau(*row) for row in zip(t_arr, q_arr, u_arr)]).reshape(len(t_arr), model.k)
     res = float(np.abs(model.position(q_arr, t_arr)[0]).max()) if model.m_h and len(t_arr) else 0.0
     return SimulationResult(t_arr, q_arr, u_arr, tau_arr, tuple(model.coordinate_names), tuple(model.input_names),
                             status, message, nfev, tuple(partitions), res)

@@ -17,7 +17,8 @@ COND_LIMIT = 1e10
 
 @dataclass(frozen=True)
 class Partition:
-    """``u = B ū + d``: ``B`` (…, n, p), ``d`` (…, n), ``cond`` (…,) the condition number of ``Ĵ``."""
+    """``u = B ū + d``: ``B`` (…, n, p), ``d`` (…, n), ``cond`` (…,) the conditioning of ``Ĵ``
+    (see :func:`conditioning`)."""
 
     independent: tuple
     dependent: tuple
@@ -38,6 +39,21 @@ def resolve_indices(model, independent) -> list:
     return out
 
 
+def conditioning(J: np.ndarray, dep) -> np.ndarray:
+    """``σ_max(J) / σ_min(Ĵ)`` with ``Ĵ = J[:, dep]``, batched over leading axes.
+
+    Measured against the whole ``J`` rather than ``Ĵ`` alone, so a 1×1 ``Ĵ`` that tends to
+    zero (a pendulum's dependent coordinate at the turning point) counts as singular.
+    """
+    Jhat = J[..., :, dep]
+    if Jhat.shape[-1] == 0:
+        return np.ones(J.shape[:-2])
+    smin = np.linalg.svd(Jhat, compute_uv=False)[..., -1]
+    smax = np.linalg.svd(J, compute_uv=False)[..., 0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(smin > 0, smax / smin, np.inf)
+
+
 def best_dependent(J: np.ndarray, m: int) -> list:
     """The m columns of ``J`` that make the best-conditioned ``Ĵ`` (QR with column pivoting)."""
     if m == 0:
@@ -54,7 +70,7 @@ def choose_independent(model, q, t=0.0, prefer=None) -> list:
     if prefer is not None:
         ind = resolve_indices(model, prefer)
         dep = [i for i in range(n) if i not in ind]
-        if len(dep) == m and np.linalg.cond(J[:, dep]) < 1e8:
+        if len(dep) == m and conditioning(J, dep) < 1e8:
             return ind
     dep = best_dependent(J, m)
     return [i for i in range(n) if i not in dep]
@@ -80,10 +96,11 @@ def _split(model, independent):
     return ind, dep
 
 
-def _solve_dependent(Jhat, rhs, q, what="Ĵ (dependent-speed block of J)", names=None, check=True):
+def _solve_dependent(J, dep, rhs, q, what="Ĵ (dependent-speed block of J)", names=None, check=True):
+    Jhat = J[..., :, dep]
     if not check:
         return np.linalg.solve(Jhat, rhs), None
-    cond = np.linalg.cond(Jhat) if Jhat.shape[-1] else np.ones(Jhat.shape[:-2])
+    cond = conditioning(J, dep)
     bad = np.flatnonzero(~(np.atleast_1d(cond) < COND_LIMIT))
     if bad.size:
         i = int(bad[0])
@@ -101,9 +118,8 @@ def partition(model, q, independent, t=0.0, check=True) -> Partition:
     """
     ind, dep = _split(model, independent)
     J, w = model.velocity(q, t)[:2]
-    Jhat = J[..., :, dep]
     rhs = np.concatenate([-J[..., :, ind], -w[..., :, None]], axis=-1)
-    X, cond = _solve_dependent(Jhat, rhs, q, names=model.coordinate_names, check=check)
+    X, cond = _solve_dependent(J, dep, rhs, q, names=model.coordinate_names, check=check)
     shape = J.shape[:-2]
     B = np.zeros(shape + (model.n, len(ind)))
     d = np.zeros(shape + (model.n,))
@@ -126,7 +142,7 @@ def accelerations(model, q, u, ud_ind, independent, t=0.0) -> np.ndarray:
     bias = model.bias(q, u, t)
     ud_ind = np.asarray(ud_ind, dtype=float)
     rhs = -bias - np.einsum("...ij,...j->...i", J[..., :, ind], ud_ind)
-    X, _ = _solve_dependent(J[..., :, dep], rhs[..., None], q, names=model.coordinate_names)
+    X, _ = _solve_dependent(J, dep, rhs[..., None], q, names=model.coordinate_names)
     ud = np.zeros(np.shape(bias)[:-1] + (model.n,))
     ud[..., ind] = ud_ind
     ud[..., dep] = X[..., 0]
