@@ -5,6 +5,7 @@ from .compile import NumericModel, compile
 from .derive import ConstraintReport, SymbolicModel, derive
 from .errors import (AssemblyError, LoopdynError, ModelError, SingularConfigurationError,
                      UnderactuatedError)
+from .io import ExpressionError, ModelFileError, load, save
 from .mechanism import Mechanism
 from .solve import (InverseDynamicsResult, KinematicsResult, MobilityReport, Partition, SimulationResult,
                     accelerations, assemble, choose_independent, forward_dynamics, inverse_dynamics, inverse_kinematics,
@@ -17,6 +18,7 @@ __all__ = [
     "InverseDynamicsResult", "KinematicsResult", "MobilityReport", "Partition", "SimulationResult",
     "Trajectory", "accelerations", "assemble", "forward_dynamics", "choose_independent", "inverse_dynamics",
     "inverse_kinematics", "mobility", "partition", "quintic", "simulate", "velocities",
+    "ExpressionError", "ModelFileError", "load", "save",
     "AssemblyError", "ConstraintReport", "LoopdynError", "Mechanism", "ModelError", "NumericModel",
     "SingularConfigurationError", "SymbolicModel", "Transform", "UnderactuatedError", "compile",
     "derive", "examples", "rot", "rot_x", "rot_y", "rot_z", "trans",

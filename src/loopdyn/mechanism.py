@@ -183,6 +183,27 @@ def _vec3(value, what: str) -> sp.Matrix:
     return v
 
 
+@dataclass(frozen=True)
+class TrajectorySpec:
+    """A named prescribed motion: coordinate name -> expression in ``t`` over ``duration`` [s]."""
+
+    name: str
+    motion: dict
+    duration: float = 1.0
+
+
+@dataclass(frozen=True)
+class SimulationSpec:
+    """A named direct-dynamics run: initial coordinates and speeds (missing ones: the guess / 0),
+    and inputs as expressions in ``t``, the coordinates and the speeds ``u_<name>``."""
+
+    name: str
+    duration: float
+    initial: dict
+    speeds: dict
+    inputs: dict
+
+
 @dataclass
 class Mechanism:
     """Description of a closed-loop mechanism; build it with the methods, then :func:`loopdyn.derive`."""
@@ -199,6 +220,9 @@ class Mechanism:
     actuators: list = field(default_factory=list)
     speeds: Speeds = field(default_factory=Speeds)
     end_effector: str | None = None
+    description: str = ""
+    trajectories: dict = field(default_factory=dict)
+    simulations: dict = field(default_factory=dict)
     t: sp.Symbol = field(default_factory=lambda: sp.Symbol("t", real=True))
 
     # -- symbols --------------------------------------------------------------------------
@@ -313,7 +337,7 @@ class Mechanism:
                 raise ModelError(f"body {name!r}: inertia must be positive semi-definite (eigenvalues {eig})")
             a, b, c = sorted(eig)
             if c > a + b + 1e-12 * max(1.0, c):
-                raise ModelError(f"body {name!r}: principal moments {eig} violate the triangle inequality")
+                raise ModelError(f"body {name!r}: inertia: principal moments {eig} violate the triangle inequality")
 
     # -- constraints ----------------------------------------------------------------------
     def loop(self, frame_a: str, frame_b: str, components="position", name: str | None = None) -> None:
@@ -438,6 +462,41 @@ class Mechanism:
                            unit=unit if unit is not None else ("N m" if torque else "N"))
         self.actuators.append(act)
         return sym
+
+    # -- studies --------------------------------------------------------------------------
+    def trajectory(self, name: str, motion: dict, duration: float = 1.0) -> None:
+        """A named motion of independent coordinates: ``{coordinate name: expression in t}``."""
+        coords = set(self.coordinate_names())
+        for key, expr in motion.items():
+            if key not in coords:
+                raise ModelError(f"trajectory {name!r}: {key!r} is not a coordinate "
+                                 f"(coordinates: {', '.join(self.coordinate_names())})")
+            self._check_symbols([expr], f"trajectory {name!r} of {key}")
+        if not (math.isfinite(float(duration)) and float(duration) > 0):
+            raise ModelError(f"trajectory {name!r}: duration must be a positive number of seconds")
+        self.trajectories[name] = TrajectorySpec(name, {k: sp.sympify(v) for k, v in motion.items()},
+                                                 float(duration))
+
+    def simulation(self, name: str, duration: float, initial: dict | None = None, speeds: dict | None = None,
+                   inputs: dict | None = None) -> None:
+        """A named direct-dynamics run (initial values by coordinate name, inputs by input name)."""
+        coords, acts = set(self.coordinate_names()), {a.name for a in self.actuators}
+        for key in list(initial or {}) + list(speeds or {}):
+            if key not in coords:
+                raise ModelError(f"simulation {name!r}: {key!r} is not a coordinate")
+        for key, expr in (inputs or {}).items():
+            if key not in acts:
+                raise ModelError(f"simulation {name!r}: {key!r} is not an input (inputs: {', '.join(sorted(acts))})")
+            self._check_symbols([expr], f"simulation {name!r} input {key}", allow_speeds=True)
+        if not (math.isfinite(float(duration)) and float(duration) > 0):
+            raise ModelError(f"simulation {name!r}: duration must be a positive number of seconds")
+        values = {**(initial or {}), **(speeds or {})}
+        bad = [k for k, v in values.items() if not math.isfinite(float(v))]
+        if bad:
+            raise ModelError(f"simulation {name!r}: values of {bad} must be finite")
+        self.simulations[name] = SimulationSpec(name, float(duration), {k: float(v) for k, v in (initial or {}).items()},
+                                                {k: float(v) for k, v in (speeds or {}).items()},
+                                                {k: sp.sympify(v) for k, v in (inputs or {}).items()})
 
     # -- queries --------------------------------------------------------------------------
     def parameter_values(self) -> dict:

@@ -40,6 +40,11 @@ class Trajectory:
             return call
         return cls(names, *(wrap(f) for f in fns), duration=duration)
 
+    @classmethod
+    def from_spec(cls, spec, t: sp.Symbol | None = None) -> "Trajectory":
+        """From a mechanism's named trajectory (:class:`~loopdyn.mechanism.TrajectorySpec`)."""
+        return cls.from_expressions(spec.motion, t, spec.duration)
+
     def sample(self, times):
         """``(q̄, q̄̇, q̄̈)``, each (N, p), at ``times`` (N,)."""
         return self.position(times), self.velocity(times), self.acceleration(times)

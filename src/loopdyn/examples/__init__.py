@@ -1,5 +1,24 @@
-"""Built-in mechanisms, one module each; every function returns a :class:`~loopdyn.Mechanism`."""
+"""Built-in mechanisms, one module each; every function returns a :class:`~loopdyn.Mechanism`.
+
+Each also ships as a model file in this folder (``<name>.yaml``), written from the function
+by ``python -m loopdyn.examples`` and checked against it by the tests.
+"""
+from importlib import resources
+from pathlib import Path
+
 from .rss_ppap import rss_ppap, rss_ppap_trajectory
 from .slider_crank import slider_crank
 
-__all__ = ["rss_ppap", "rss_ppap_trajectory", "slider_crank"]
+CATALOGUE = {
+    "rss_ppap": rss_ppap,
+    "slider_crank": slider_crank,
+    "slider_crank_rigid": lambda: slider_crank(rigid=True),
+}
+
+
+def path(name: str) -> Path:
+    """The packaged model file of a built-in example."""
+    return Path(str(resources.files(__package__) / f"{name}.yaml"))
+
+
+__all__ = ["CATALOGUE", "path", "rss_ppap", "rss_ppap_trajectory", "slider_crank"]

@@ -31,7 +31,8 @@ def _bar(mass, length):
 
 
 def rss_ppap(gravity: bool = True, friction: bool = True) -> Mechanism:
-    m = Mechanism("rss_ppap")
+    """The 2RSS+PPaP with loopdyn's reference set (SI units) and its 'reference' trajectory."""
+    m = Mechanism("rss_ppap", description="the paper's 2RSS+PPaP 3-dof parallel mechanism (§4)")
     q1 = m.coordinate("q1", "end_effector", guess=0.35, unit="m")
     q2 = m.coordinate("q2", "end_effector", guess=0.0, unit="m")
     q3 = m.coordinate("q3", "end_effector", guess=0.0, unit="m")
@@ -90,15 +91,20 @@ def rss_ppap(gravity: bool = True, friction: bool = True) -> Mechanism:
     m.actuator("tau2", joint=theta[1])
     m.actuator("tau3", joint=zL1)
     m.end_effector = "B"
+    m.trajectory("reference", _reference_motion(m.t, 1.0), duration=1.0)
     return m
+
+
+def _reference_motion(t, T):
+    """P(t) = (0.35 - 0.03 (1 - cos ψ), 0.08 sin ψ, 0.05 (1 - cos ψ)), ψ = 2π s(t/T)."""
+    psi = 2 * sp.pi * quintic(t / sp.nsimplify(T))
+    c = sp.Rational
+    return {"q1": c(35, 100) - c(3, 100) * (1 - sp.cos(psi)),
+            "q2": c(8, 100) * sp.sin(psi),
+            "q3": c(5, 100) * (1 - sp.cos(psi))}
 
 
 def rss_ppap_trajectory(T: float = 1.0) -> Trajectory:
     """The reference motion of P over 0 <= t <= T: starts and ends at rest at (0.35, 0, 0)."""
     t = sp.Symbol("t", real=True)
-    psi = 2 * sp.pi * quintic(t / T)
-    return Trajectory.from_expressions({
-        "q1": sp.Float(0.35) - sp.Float(0.03) * (1 - sp.cos(psi)),
-        "q2": sp.Float(0.08) * sp.sin(psi),
-        "q3": sp.Float(0.05) * (1 - sp.cos(psi)),
-    }, t, duration=T)
+    return Trajectory.from_expressions(_reference_motion(t, T), t, duration=T)

@@ -25,7 +25,9 @@ def slider_crank(rigid: bool = False, gravity: bool = False, rod_damping: float 
     crank_friction: viscous friction [N m s/rad] on the crank joint.
     actuated: 'crank' (torque ``tau`` on q2, the paper's choice) or 'piston' (force ``tau`` along q1).
     """
-    m = Mechanism("slider_crank")
+    m = Mechanism("slider_crank_rigid" if rigid else "slider_crank",
+                  description="the paper's slider-crank (§3), " + ("rigid rod, 1 dof" if rigid else
+                                                                   "elastic connecting rod, 2 dof"))
     q1 = m.coordinate("q1", "end_effector", guess=0.4, unit="m")
     q2 = m.coordinate("q2", "actuator", guess=0.3, unit="rad")
     q3 = m.coordinate("q3", "auxiliary", guess=0.1, unit="rad")
@@ -60,4 +62,9 @@ def slider_crank(rigid: bool = False, gravity: bool = False, rod_damping: float 
         m.constraint(q4, name="rigid rod")
     m.actuator("tau", joint=q2 if actuated == "crank" else q1)
     m.end_effector = "piston"
+    if rigid:
+        m.trajectory("spin", {"q2": 0.3 + 2 * sp.pi * 1.2 * m.t + 0.4 * sp.sin(2 * sp.pi * m.t)}, duration=1.0)
+    else:
+        m.simulation("free_spin", 2.0, initial={"q1": 0.4, "q2": 0.3}, speeds={"q2": 8.0})
+    m.simulation("driven", 1.0, initial={"q1": 0.4, "q2": 0.3}, inputs={"tau": 0.5 + 0.3 * sp.sin(7 * m.t)})
     return m

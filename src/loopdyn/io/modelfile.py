@@ -1,0 +1,421 @@
+"""Model files (YAML): ``load(path) -> Mechanism`` and ``save(mechanism, path)``.
+
+The format is documented in ``docs/model-format.md``.  A file is data: every expression
+goes through :mod:`loopdyn.io.expressions` (a whitelist), and every error names the file,
+the key path (``bodies[2].inertia``) and the line.
+"""
+from __future__ import annotations
+
+from contextlib import contextmanager
+from pathlib import Path
+
+import sympy as sp
+import yaml
+
+from ..errors import ModelError
+from ..mechanism import (BodyTorque, Gravity, JointDamper, JointSpring, Mechanism, PointForce, Spring,
+                         _LOOP_COMPONENTS)
+from .expressions import parse, to_text, transform_to_text
+
+FORMAT = 1
+_TOP = {"loopdyn", "name", "description", "parameters", "coordinates", "frames", "bodies", "loops", "constraints",
+        "nonholonomic", "speeds", "loads", "actuators", "end_effector", "trajectories", "simulations"}
+_KEYS = {
+    "parameter": ({"value"}, {"unit"}),
+    "coordinate": ({"role"}, {"guess", "unit"}),
+    "frame": ({"parent"}, {"transform"}),
+    "body": ({"name", "frame", "mass"}, {"com", "inertia"}),
+    "loop": ({"a", "b"}, {"name", "components"}),
+    "constraint": ({"expr"}, {"name"}),
+    "nonholonomic": ({"coefficients"}, {"name", "rhs"}),
+    "speeds": (set(), {"X", "y", "V", "w"}),
+    "gravity": ({"type", "vector"}, set()),
+    "force": ({"type", "frame", "vector"}, {"name", "point", "reaction", "reaction_point"}),
+    "torque": ({"type", "frame", "vector"}, {"name", "reaction"}),
+    "spring": ({"type", "a", "b", "stiffness", "free_length"}, {"name", "point_a", "point_b"}),
+    "joint_spring": ({"type", "variable", "stiffness"}, {"name", "rest"}),
+    "joint_damper": ({"type", "variable", "damping"}, {"name"}),
+    "actuator": ({"name"}, {"joint", "frame", "direction", "point", "torque", "reaction", "reaction_point", "unit"}),
+    "trajectory": ({"motion"}, {"duration"}),
+    "simulation": ({"duration"}, {"initial", "speeds", "inputs"}),
+}
+
+
+class ModelFileError(ModelError):
+    """A model file that does not parse or validate: names the file, the key path and the line."""
+
+    def __init__(self, file, path: str, message: str, line: int | None = None):
+        self.file, self.path, self.line = str(file), path, line
+        where = f"{self.file}:{line}" if line else self.file
+        super().__init__(f"{where}: {path + ': ' if path else ''}{message}")
+
+
+class _Reader:
+    """Walks the parsed data with the key path and line of every node at hand."""
+
+    def __init__(self, file, text: str):
+        self.file = file
+        try:
+            node = yaml.compose(text, Loader=yaml.SafeLoader)
+            self.data = yaml.safe_load(text)
+        except yaml.YAMLError as exc:
+            mark = getattr(exc, "problem_mark", None)
+            raise ModelFileError(file, "", f"YAML syntax error: {getattr(exc, 'problem', exc)}",
+                                 mark.line + 1 if mark else None) from None
+        self.lines: dict[str, int] = {}
+        if node is not None:
+            self._index(node, "")
+
+    def _index(self, node, path):
+        self.lines[path] = node.start_mark.line + 1
+        if isinstance(node, yaml.MappingNode):
+            for k, v in node.value:
+                key = f"{path}.{k.value}" if path else str(k.value)
+                self.lines[key] = k.start_mark.line + 1
+                self._index(v, key)
+        elif isinstance(node, yaml.SequenceNode):
+            for i, v in enumerate(node.value):
+                self._index(v, f"{path}[{i}]")
+
+    def error(self, path, message):
+        line = self.lines.get(path)
+        while line is None and path:
+            path_up = path.rsplit(".", 1)[0] if "." in path else path.split("[")[0]
+            if path_up == path:
+                break
+            path, line = path_up, self.lines.get(path_up)
+        return ModelFileError(self.file, path, message, line)
+
+    @contextmanager
+    def at(self, path, keys=()):
+        """Re-raise any ModelError from inside with this key path (refined to the first of ``keys``
+        that the message names) and its line."""
+        try:
+            yield
+        except ModelFileError:
+            raise
+        except ModelError as exc:
+            msg = str(exc)
+            key = next((k for k in keys if k in msg), None)
+            raise self.error(f"{path}.{key}" if key else path, msg) from None
+
+    def mapping(self, value, path, kind=None):
+        if not isinstance(value, dict):
+            raise self.error(path, f"expected a mapping (key: value), got {type(value).__name__}")
+        if kind is not None:
+            required, optional = _KEYS[kind]
+            unknown = sorted(set(value) - required - optional)
+            if unknown:
+                raise self.error(f"{path}.{unknown[0]}", f"unknown key {unknown[0]!r} in {kind} "
+                                 f"(expected {', '.join(sorted(required | optional))})")
+            missing = sorted(required - set(value))
+            if missing:
+                raise self.error(path, f"{kind} needs key {missing[0]!r}")
+        return value
+
+    def sequence(self, value, path):
+        if not isinstance(value, list):
+            raise self.error(path, f"expected a list, got {type(value).__name__}")
+        return value
+
+    def number(self, value, path):
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise self.error(path, f"expected a number, got {value!r}")
+        return float(value)
+
+
+def _vector(reader, value, path, symbols, size=3):
+    reader.sequence(value, path)
+    if len(value) != size:
+        raise reader.error(path, f"expected {size} components, got {len(value)}")
+    return [parse(v, symbols) for v in value]
+
+
+def _inertia(reader, value, path, symbols):
+    reader.sequence(value, path)
+    if len(value) == 3 and not any(isinstance(v, list) for v in value):
+        return sp.diag(*[parse(v, symbols) for v in value])
+    if len(value) == 3 and all(isinstance(v, list) and len(v) == 3 for v in value):
+        return sp.Matrix([[parse(v, symbols) for v in row] for row in value])
+    raise reader.error(path, "expected three principal moments [Ixx, Iyy, Izz] or a 3x3 matrix")
+
+
+def _matrix(reader, value, path, symbols):
+    reader.sequence(value, path)
+    rows = [reader.sequence(r, f"{path}[{i}]") if isinstance(r, list) else [r] for i, r in enumerate(value)]
+    return sp.Matrix([[parse(v, symbols) for v in row] for row in rows])
+
+
+def loads(text: str, file="<string>") -> Mechanism:
+    """A Mechanism from model-file text."""
+    r = _Reader(file, text)
+    data = r.mapping(r.data, "") if r.data is not None else r.mapping(None, "")
+    unknown = sorted(set(data) - _TOP)
+    if unknown:
+        raise r.error(unknown[0], f"unknown key {unknown[0]!r} (expected {', '.join(sorted(_TOP))})")
+    if data.get("loopdyn", FORMAT) != FORMAT:
+        raise r.error("loopdyn", f"format version {data['loopdyn']!r} is not supported (expected {FORMAT})")
+    m = Mechanism(str(data.get("name", Path(str(file)).stem)), description=str(data.get("description", "")))
+    symbols = {}
+    for name, spec in r.mapping(data.get("parameters", {}), "parameters").items():
+        path = f"parameters.{name}"
+        if not isinstance(spec, dict):
+            spec = {"value": spec}
+        r.mapping(spec, path, "parameter")
+        with r.at(path):
+            symbols[name] = m.parameter(str(name), r.number(spec["value"], f"{path}.value"), spec.get("unit", ""))
+    for name, spec in r.mapping(data.get("coordinates", {}), "coordinates").items():
+        path = f"coordinates.{name}"
+        r.mapping(spec, path, "coordinate")
+        with r.at(path):
+            symbols[name] = m.coordinate(str(name), spec["role"], r.number(spec.get("guess", 0.0), f"{path}.guess"),
+                                         spec.get("unit", ""))
+    symbols["t"] = m.t
+    speeds = {f"u_{c.name}": m.speed_symbol(c.name) for c in m.coordinates}
+    for name, spec in r.mapping(data.get("frames", {}), "frames").items():
+        path = f"frames.{name}"
+        r.mapping(spec, path, "frame")
+        with r.at(path):
+            T = parse(spec.get("transform", "trans(0, 0, 0)"), symbols, transforms=True)
+            m.frame(str(name), str(spec["parent"]), T)
+    _read_bodies(r, data, m, symbols)
+    _read_constraints(r, data, m, symbols)
+    _read_loads(r, data, m, symbols, {**symbols, **speeds})
+    _read_actuators(r, data, m, symbols)
+    if "end_effector" in data:
+        with r.at("end_effector"):
+            m._need_frame(str(data["end_effector"]), "end_effector: frame")
+            m.end_effector = str(data["end_effector"])
+    _read_studies(r, data, m, symbols, {**symbols, **speeds})
+    return m
+
+
+def _read_bodies(r, data, m, symbols):
+    for i, spec in enumerate(r.sequence(data.get("bodies", []), "bodies")):
+        path = f"bodies[{i}]"
+        r.mapping(spec, path, "body")
+        with r.at(path):
+            com = _vector(r, spec.get("com", [0, 0, 0]), f"{path}.com", symbols)
+            inertia = _inertia(r, spec["inertia"], f"{path}.inertia", symbols) if "inertia" in spec else None
+            with r.at(path, keys=("inertia", "mass", "frame")):
+                m.body(str(spec["name"]), str(spec["frame"]), parse(spec["mass"], symbols), com, inertia)
+
+
+def _read_constraints(r, data, m, symbols):
+    for i, spec in enumerate(r.sequence(data.get("loops", []), "loops")):
+        path = f"loops[{i}]"
+        r.mapping(spec, path, "loop")
+        with r.at(path):
+            m.loop(str(spec["a"]), str(spec["b"]), spec.get("components", "position"), spec.get("name"))
+    for i, spec in enumerate(r.sequence(data.get("constraints", []), "constraints")):
+        path = f"constraints[{i}]"
+        r.mapping(spec, path, "constraint")
+        with r.at(path):
+            m.constraint(parse(spec["expr"], symbols), spec.get("name"))
+    for i, spec in enumerate(r.sequence(data.get("nonholonomic", []), "nonholonomic")):
+        path = f"nonholonomic[{i}]"
+        r.mapping(spec, path, "nonholonomic")
+        with r.at(path):
+            coeffs = {str(k): parse(v, symbols) for k, v in r.mapping(spec["coefficients"], f"{path}.coefficients").items()}
+            m.nonholonomic_constraint(coeffs, parse(spec.get("rhs", 0), symbols), spec.get("name"))
+    if "speeds" in data:
+        spec = r.mapping(data["speeds"], "speeds", "speeds")
+        with r.at("speeds"):
+            m.set_speeds(**{k: _matrix(r, v, f"speeds.{k}", symbols) for k, v in spec.items()})
+
+
+def _read_loads(r, data, m, symbols, with_speeds):
+    for i, spec in enumerate(r.sequence(data.get("loads", []), "loads")):
+        path = f"loads[{i}]"
+        kind = r.mapping(spec, path).get("type")
+        if kind not in ("gravity", "force", "torque", "spring", "joint_spring", "joint_damper"):
+            raise r.error(f"{path}.type", f"load type {kind!r} is not one of gravity, force, torque, spring, "
+                          "joint_spring, joint_damper")
+        r.mapping(spec, path, kind)
+        vec = lambda key, syms=symbols: _vector(r, spec[key], f"{path}.{key}", syms)  # noqa: E731
+        opt = lambda key: _vector(r, spec[key], f"{path}.{key}", symbols) if key in spec else (0, 0, 0)  # noqa: E731
+        with r.at(path):
+            if kind == "gravity":
+                m.gravity(vec("vector"))
+            elif kind == "force":
+                m.force(str(spec["frame"]), vec("vector", with_speeds), opt("point"), spec.get("reaction"),
+                        opt("reaction_point"), spec.get("name"))
+            elif kind == "torque":
+                m.torque(str(spec["frame"]), vec("vector", with_speeds), spec.get("reaction"), spec.get("name"))
+            elif kind == "spring":
+                m.spring(str(spec["a"]), opt("point_a"), str(spec["b"]), opt("point_b"),
+                         parse(spec["stiffness"], symbols), parse(spec["free_length"], symbols), spec.get("name"))
+            elif kind == "joint_spring":
+                m.joint_spring(parse(spec["variable"], symbols), parse(spec["stiffness"], symbols),
+                               parse(spec.get("rest", 0), symbols), spec.get("name"))
+            else:
+                m.joint_damper(parse(spec["variable"], symbols), parse(spec["damping"], symbols), spec.get("name"))
+
+
+def _read_actuators(r, data, m, symbols):
+    for i, spec in enumerate(r.sequence(data.get("actuators", []), "actuators")):
+        path = f"actuators[{i}]"
+        r.mapping(spec, path, "actuator")
+        opt = lambda key: _vector(r, spec[key], f"{path}.{key}", symbols) if key in spec else (0, 0, 0)  # noqa: E731
+        with r.at(path):
+            if "joint" in spec:
+                m.actuator(str(spec["name"]), joint=parse(spec["joint"], symbols), unit=spec.get("unit"))
+            else:
+                direction = _vector(r, spec["direction"], f"{path}.direction", symbols) if "direction" in spec else None
+                m.actuator(str(spec["name"]), frame=spec.get("frame"), direction=direction, point=opt("point"),
+                           torque=bool(spec.get("torque", False)), reaction=spec.get("reaction"),
+                           reaction_point=opt("reaction_point"), unit=spec.get("unit"))
+
+
+def _read_studies(r, data, m, symbols, with_speeds):
+    for name, spec in r.mapping(data.get("trajectories", {}), "trajectories").items():
+        path = f"trajectories.{name}"
+        r.mapping(spec, path, "trajectory")
+        motion = r.mapping(spec["motion"], f"{path}.motion")
+        with r.at(path):
+            m.trajectory(str(name), {str(k): parse(v, symbols) for k, v in motion.items()},
+                         r.number(spec.get("duration", 1.0), f"{path}.duration"))
+    for name, spec in r.mapping(data.get("simulations", {}), "simulations").items():
+        path = f"simulations.{name}"
+        r.mapping(spec, path, "simulation")
+        values = {key: {str(k): r.number(v, f"{path}.{key}.{k}") for k, v in
+                        r.mapping(spec.get(key, {}), f"{path}.{key}").items()} for key in ("initial", "speeds")}
+        inputs = {str(k): parse(v, with_speeds) for k, v in r.mapping(spec.get("inputs", {}), f"{path}.inputs").items()}
+        with r.at(path):
+            m.simulation(str(name), r.number(spec["duration"], f"{path}.duration"), values["initial"],
+                         values["speeds"], inputs)
+
+
+def load(path) -> Mechanism:
+    """Read a model file; :class:`ModelFileError` names the file, key path and line of any problem."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except FileNotFoundError:
+        raise ModelFileError(path, "", "no such file") from None
+    except OSError as exc:
+        raise ModelFileError(path, "", f"cannot read: {exc.strerror}") from None
+    return loads(text, path)
+
+
+# -- writing -------------------------------------------------------------------------------
+
+def _vec_text(v):
+    return [to_text(c) for c in v]
+
+
+def _inertia_text(I):
+    if all(I[i, j] == 0 for i in range(3) for j in range(3) if i != j):
+        return [to_text(I[i, i]) for i in range(3)]
+    return [[to_text(I[i, j]) for j in range(3)] for i in range(3)]
+
+
+def _load_text(load):
+    if isinstance(load, Gravity):
+        return {"type": "gravity", "vector": _vec_text(load.vector)}
+    if isinstance(load, PointForce):
+        out = {"type": "force", "name": load.name, "frame": load.frame, "vector": _vec_text(load.vector),
+               "point": _vec_text(load.point)}
+        if load.reaction:
+            out.update(reaction=load.reaction, reaction_point=_vec_text(load.reaction_point))
+        return out
+    if isinstance(load, BodyTorque):
+        out = {"type": "torque", "name": load.name, "frame": load.frame, "vector": _vec_text(load.vector)}
+        return {**out, "reaction": load.reaction} if load.reaction else out
+    if isinstance(load, Spring):
+        return {"type": "spring", "name": load.name, "a": load.frame_a, "point_a": _vec_text(load.point_a),
+                "b": load.frame_b, "point_b": _vec_text(load.point_b), "stiffness": to_text(load.stiffness),
+                "free_length": to_text(load.free_length)}
+    if isinstance(load, JointSpring):
+        return {"type": "joint_spring", "name": load.name, "variable": to_text(load.variable),
+                "stiffness": to_text(load.stiffness), "rest": to_text(load.rest)}
+    if isinstance(load, JointDamper):
+        return {"type": "joint_damper", "name": load.name, "variable": to_text(load.variable),
+                "damping": to_text(load.damping)}
+    raise TypeError(f"cannot write load {load!r}")
+
+
+def _actuator_text(a):
+    if a.kind == "joint":
+        return {"name": a.name, "joint": to_text(a.variable), "unit": a.unit}
+    out = {"name": a.name, "frame": a.frame, "direction": _vec_text(a.direction), "point": _vec_text(a.point),
+           "torque": a.kind == "torque", "unit": a.unit}
+    if a.reaction:
+        out.update(reaction=a.reaction, reaction_point=_vec_text(a.reaction_point))
+    return out
+
+
+def _components_text(components):
+    for key, full in _LOOP_COMPONENTS.items():
+        if tuple(components) == full:
+            return key
+    return list(components)
+
+
+def to_data(m: Mechanism) -> dict:
+    """The model-file data of a Mechanism (what :func:`save` writes)."""
+    data = {"loopdyn": FORMAT, "name": m.name}
+    if m.description:
+        data["description"] = m.description
+    data["parameters"] = {p.name: ({"value": p.value, "unit": p.unit} if p.unit else p.value) for p in m.parameters}
+    data["coordinates"] = {c.name: {"role": c.role, "guess": c.guess, **({"unit": c.unit} if c.unit else {})}
+                           for c in m.coordinates}
+    data["frames"] = {name: {"parent": f.parent, "transform": transform_to_text(f.transform)}
+                      for name, f in m.frames.items()}
+    data["bodies"] = [{"name": b.name, "frame": b.frame, "mass": to_text(b.mass), "com": _vec_text(b.com),
+                       "inertia": _inertia_text(b.inertia)} for b in m.bodies]
+    data["loops"] = [{"name": lp.name, "a": lp.frame_a, "b": lp.frame_b, "components": _components_text(lp.components)}
+                     for lp in m.loops]
+    if m.constraints:
+        data["constraints"] = [{"name": c.name, "expr": to_text(c.expr)} for c in m.constraints]
+    if m.nonholonomic:
+        data["nonholonomic"] = [{"name": c.name, "coefficients": {str(k): to_text(v) for k, v in c.coefficients.items()},
+                                 "rhs": to_text(c.rhs)} for c in m.nonholonomic]
+    sp_ = {k: [[to_text(x) for x in M.row(i)] for i in range(M.shape[0])] if M.shape[1] > 1 else _vec_text(M)
+           for k, M in (("X", m.speeds.X), ("y", m.speeds.y), ("V", m.speeds.V), ("w", m.speeds.w)) if M is not None}
+    if sp_:
+        data["speeds"] = sp_
+    data["loads"] = [_load_text(ld) for ld in m.loads]
+    data["actuators"] = [_actuator_text(a) for a in m.actuators]
+    if m.end_effector:
+        data["end_effector"] = m.end_effector
+    if m.trajectories:
+        data["trajectories"] = {n: {"duration": tr.duration, "motion": {k: to_text(v) for k, v in tr.motion.items()}}
+                                for n, tr in m.trajectories.items()}
+    if m.simulations:
+        data["simulations"] = {n: {"duration": s.duration, "initial": s.initial, "speeds": s.speeds,
+                                   "inputs": {k: to_text(v) for k, v in s.inputs.items()}}
+                               for n, s in m.simulations.items()}
+    return data
+
+
+class _Dumper(yaml.SafeDumper):
+    pass
+
+
+def _represent_list(dumper, value):
+    flow = all(not isinstance(v, (list, dict)) for v in value) or all(isinstance(v, list) for v in value)
+    return dumper.represent_sequence("tag:yaml.org,2002:seq", value, flow_style=flow and len(str(value)) < 100)
+
+
+def _represent_dict(dumper, value):
+    flow = all(not isinstance(v, (list, dict)) for v in value.values()) and len(str(value)) < 90
+    return dumper.represent_mapping("tag:yaml.org,2002:map", value.items(), flow_style=flow)
+
+
+_Dumper.add_representer(list, _represent_list)
+_Dumper.add_representer(dict, _represent_dict)
+
+
+def dumps(m: Mechanism) -> str:
+    return yaml.dump(to_data(m), Dumper=_Dumper, sort_keys=False, allow_unicode=True, width=110)
+
+
+def save(m: Mechanism, path) -> Path:
+    """Write ``m`` as a model file; ``load(save(m))`` derives the same equations."""
+    path = Path(path)
+    path.write_text(f"# loopdyn model file (format {FORMAT}); see docs/model-format.md\n" + dumps(m))
+    return path
+
+
+__all__ = ["ModelFileError", "dumps", "load", "loads", "save", "to_data"]

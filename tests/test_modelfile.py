@@ -1,0 +1,155 @@
+"""Model files: round trips on every built-in example, the whitelist, and located errors."""
+import textwrap
+
+import pytest
+import sympy as sp
+
+import loopdyn as ld
+from loopdyn.examples import CATALOGUE
+from loopdyn.io import ExpressionError, ModelFileError, dumps, loads, parse
+
+FIELDS = ("f", "Phi_q", "J", "w", "bias", "M", "h", "Q", "U", "dissipation")
+
+
+def same_equations(a, b):
+    assert a.coordinates == b.coordinates and a.inputs == b.inputs
+    for name in FIELDS:
+        assert getattr(a, name) == getattr(b, name), name
+
+
+@pytest.mark.parametrize("name", sorted(CATALOGUE))
+def test_load_save_round_trip(name, tmp_path):
+    m = CATALOGUE[name]()
+    m2 = ld.load(ld.save(m, tmp_path / f"{name}.yaml"))
+    same_equations(ld.derive(m), ld.derive(m2))
+    assert m2.trajectories.keys() == m.trajectories.keys() and m2.simulations.keys() == m.simulations.keys()
+
+
+@pytest.mark.parametrize("name", sorted(CATALOGUE))
+def test_packaged_file_is_current(name):
+    path = ld.examples.path(name)
+    assert path.read_text().split("\n", 1)[1] == dumps(CATALOGUE[name]()), \
+        "packaged model file is stale: run `python -m loopdyn.examples`"
+
+
+def test_whitelist_parses_arithmetic_and_transforms():
+    q, a = sp.symbols("q a", real=True)
+    syms = {"q": q, "a": a}
+    assert parse("-a*sin(q)**2 + 3/4", syms) == -a * sp.sin(q) ** 2 + sp.Rational(3, 4)
+    T = parse("rot_z(q) * trans(a, 0, 0)", syms, transforms=True)
+    assert T.matrix == (ld.rot_z(q) * ld.trans(a, 0, 0)).matrix
+    assert parse("rot([0, 0, 2], q)", syms, transforms=True).matrix == ld.rot_z(q).matrix
+
+
+@pytest.mark.parametrize("text, message", [
+    ("__import__('os').system('touch {sentinel}')", "only plain function names"),
+    ("os.system('ls')", "only plain function names"),
+    ("eval('1')", "function 'eval' is not allowed"),
+    ("q.__class__", "Attribute is not allowed"),
+    ("[x for x in q]", "ListComp is not allowed"),
+    ("lambda: 1", "Lambda is not allowed"),
+    ("'text'", "only numbers"),
+    ("q[0]", "Subscript is not allowed"),
+    ("zz + 1", "unknown symbol 'zz'"),
+    ("sin(q, a=1)", "keyword"),
+    ("q if q else a", "IfExp is not allowed"),
+    ("1 +", "not a valid expression"),
+])
+def test_whitelist_refuses_everything_else(text, message, tmp_path):
+    sentinel = tmp_path / "ran"
+    with pytest.raises(ExpressionError, match=message):
+        parse(text.format(sentinel=sentinel), {"q": sp.Symbol("q"), "a": sp.Symbol("a")})
+    assert not sentinel.exists()
+
+
+BASE = """\
+loopdyn: 1
+name: pendulum
+parameters:
+  L: {value: 1.0, unit: m}
+coordinates:
+  th: {role: actuator, guess: 0.1, unit: rad}
+frames:
+  link: {parent: N, transform: 'rot_z(th)'}
+bodies:
+- {name: bob, frame: link, mass: 1.0, com: [L, 0, 0]}
+loads:
+- {type: gravity, vector: [0, -9.81, 0]}
+actuators:
+- {name: tau, joint: th}
+"""
+
+
+def test_minimal_file_loads():
+    m = loads(BASE, "pendulum.yaml")
+    assert m.coordinate_names() == ["th"] and ld.derive(m).M[0, 0] == 1.0 * sp.Symbol("L", real=True) ** 2
+
+
+@pytest.mark.parametrize("old, new, path, line, message", [
+    ("mass: 1.0", "mass: -1.0", "bodies[0].mass", 10, "non-negative"),
+    ("com: [L, 0, 0]}", "com: [L, 0, 0], inertia: [[1, 2, 0], [0, 1, 0], [0, 0, 1]]}", "bodies[0].inertia", 10,
+     "symmetric"),
+    ("com: [L, 0, 0]}", "com: [L, 0, 0], inertia: [1, -1, 1]}", "bodies[0].inertia", 10, "semi-definite"),
+    ("{name: bob,", "{name: bob, colour: red,", "bodies[0].colour", 10, "unknown key 'colour'"),
+    ("parent: N", "parent: ground", "frames.link", 8, "does not exist"),
+    ("'rot_z(th)'", "'rot_z(phi)'", "frames.link", 8, "unknown symbol 'phi'"),
+    ("'rot_z(th)'", "'spin(th)'", "frames.link", 8, "function 'spin' is not allowed"),
+    ("'rot_z(th)'", "\"__import__('os').system('echo hacked')\"", "frames.link", 8, "only plain function names"),
+    ("{value: 1.0, unit: m}", "{value: .nan, unit: m}", "parameters.L", 4, "finite"),
+    ("role: actuator, ", "", "coordinates.th", 6, "needs key 'role'"),
+    ("{type: gravity", "{type: magnetism", "loads[0].type", 12, "load type 'magnetism'"),
+])
+def test_errors_name_file_key_and_line(old, new, path, line, message):
+    text = BASE.replace(old, new)
+    assert text != BASE
+    with pytest.raises(ModelFileError, match=message) as info:
+        loads(text, "pendulum.yaml")
+    err = info.value
+    assert (err.file, err.path, err.line) == ("pendulum.yaml", path, line)
+    assert str(err).startswith(f"pendulum.yaml:{line}: {path}: ")
+
+
+def test_structural_errors():
+    with pytest.raises(ModelFileError, match=r"pendulum.yaml:3: YAML syntax error"):
+        loads("name: x\nparameters: {a: 1\ncoordinates: [", "pendulum.yaml")
+    with pytest.raises(ModelFileError, match="unknown key 'bodys'"):
+        loads(BASE + "bodys: []\n", "pendulum.yaml")
+    loop = BASE + "loops:\n- {a: link, b: link}\n"
+    with pytest.raises(ModelFileError, match=r"loops\[0\]: loop closure between frame 'link' and itself"):
+        loads(loop, "pendulum.yaml")
+    traj = BASE + "trajectories:\n  swing: {duration: 1.0, motion: {psi: 'sin(t)'}}\n"
+    with pytest.raises(ModelFileError, match=r"trajectories.swing: .*'psi' is not a coordinate"):
+        loads(traj, "pendulum.yaml")
+    with pytest.raises(ModelFileError, match="no such file"):
+        ld.load("/nonexistent/model.yaml")
+
+
+def test_file_expresses_everything(tmp_path):
+    """Custom speeds, non-holonomic constraints, point loads, springs and force actuators survive."""
+    m = ld.Mechanism("everything")
+    x = m.coordinate("x", "end_effector", guess=0.6, unit="m")
+    y = m.coordinate("y", "end_effector", guess=-0.8, unit="m")
+    th = m.coordinate("th", "auxiliary", unit="rad")
+    c = m.parameter("c", 0.3, "N s/m")
+    m.frame("bob", "N", ld.trans(x, y, 0) * ld.rot_z(th))
+    m.frame("anchor", "N", ld.trans(1.0, 0.5, 0))
+    m.body("bob", "bob", 1.5, inertia=[[0.2, 0.01, 0], [0.01, 0.2, 0], [0, 0, 0.3]])
+    m.constraint(x**2 + y**2 - 1.0, name="rod")
+    m.nonholonomic_constraint({"th": 1, "x": sp.sin(th)}, rhs=0, name="odd")
+    m.set_speeds(X=[[1, 0, 0], [0, 2, 0], [0, 1, 1]])
+    m.spring("bob", (0, 0, 0), "anchor", (0, 0, 0), stiffness=40.0, free_length=0.5)
+    m.force("bob", (-c * m.speed_symbol("x"), 0, 0), point=(0.1, 0, 0), reaction="anchor")
+    m.torque("bob", (0, 0, -c * m.speed_symbol("th")))
+    m.actuator("F", frame="bob", direction=(1, 0, 0), point=(0.1, 0, 0))
+    m.actuator("T", frame="bob", direction=(0, 0, 1), torque=True, reaction="N")
+    m.trajectory("go", {"x": 0.6 + 0.1 * sp.sin(m.t)}, 2.0)
+    m.simulation("drop", 1.0, initial={"x": 0.6}, inputs={"F": sp.cos(m.t) * m.speed_symbol("y")})
+    same_equations(ld.derive(m), ld.derive(ld.load(ld.save(m, tmp_path / "e.yaml"))))
+
+
+def test_documented_example_loads():
+    """docs/model-format.md's worked example is the packaged slider-crank file."""
+    from pathlib import Path
+    doc = (Path(__file__).resolve().parents[1] / "docs" / "model-format.md").read_text()
+    block = doc.split("```yaml\n", 1)[1].split("```", 1)[0]
+    same_equations(ld.derive(loads(textwrap.dedent(block), "doc.yaml")), ld.derive(ld.examples.slider_crank()))
