@@ -71,5 +71,64 @@ def plot_path(result, names=("q1", "q2", "q3"), path=None, title: str = "end-eff
     return _finish(fig, path)
 
 
+def stick_figure(model, q, t=0.0) -> np.ndarray:
+    """Segment end points (…, S, 2, 3) [m]: each frame joined to its parent and to its bodies'
+    centres of mass, at configurations ``q`` (…, n)."""
+    P = model.points(q, t)
+    idx = {n: i for i, n in enumerate(model.point_names)}
+    a = [idx[s] for s, _ in model.segments]
+    b = [idx[e] for _, e in model.segments]
+    return np.stack([P[..., a, :], P[..., b, :]], axis=-2)
+
+
+def animate(model, t, q, path, fps: int = 20, every: int = 1) -> int:
+    """Stick-figure animation of ``q`` (N, n) at times ``t`` (N,) to GIF (Pillow) or MP4 (ffmpeg).
+
+    Planar motions are drawn in their plane, spatial ones in 3-D.  Returns the frame count.
+    """
+    from matplotlib import animation
+
+    path = Path(path)
+    seg = stick_figure(model, q[::every], t[::every])
+    times = np.asarray(t)[::every]
+    pts = seg.reshape(-1, 3)
+    planar = np.ptp(pts[:, 2]) < 1e-9 * max(1.0, np.ptp(pts))
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    pad = 0.05 * max(np.ptp(pts, axis=0).max(), 1e-3)
+    fig = plt.figure(figsize=(5.6, 5.0))
+    ax = fig.add_subplot() if planar else fig.add_subplot(projection="3d")
+    lines = [ax.plot([], [], "o-", lw=2, ms=3)[0] if planar else ax.plot([], [], [], "o-", lw=2, ms=3)[0]
+             for _ in range(seg.shape[1])]
+    ax.set_xlim(lo[0] - pad, hi[0] + pad)
+    ax.set_ylim(lo[1] - pad, hi[1] + pad)
+    if planar:
+        ax.set_aspect("equal")
+    else:
+        ax.set_zlim(lo[2] - pad, hi[2] + pad)
+    ax.set_xlabel("x0 [m]")
+    ax.set_ylabel("y0 [m]")
+    label = ax.set_title("")
+
+    def draw(k):
+        for line, s in zip(lines, seg[k]):
+            line.set_data(s[:, 0], s[:, 1])
+            if not planar:
+                line.set_3d_properties(s[:, 2])
+        label.set_text(f"{model.name}   t = {times[k]:.3f} s")
+        return lines
+
+    anim = animation.FuncAnimation(fig, draw, frames=len(seg), blit=False)
+    if path.suffix.lower() == ".mp4":
+        if not animation.writers.is_available("ffmpeg"):
+            plt.close(fig)
+            raise RuntimeError("MP4 needs ffmpeg on the PATH; write a .gif instead")
+        writer = animation.FFMpegWriter(fps=fps)
+    else:
+        writer = animation.PillowWriter(fps=fps)
+    anim.save(path, writer=writer)
+    plt.close(fig)
+    return len(seg)
+
+
 def close(fig) -> None:
     plt.close(fig)

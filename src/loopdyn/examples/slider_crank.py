@@ -63,7 +63,8 @@ def slider_crank(rigid: bool = False, gravity: bool = False, rod_damping: float 
     m.actuator("tau", joint=q2 if actuated == "crank" else q1)
     m.end_effector = "piston"
     if rigid:
-        m.trajectory("spin", {"q2": 0.3 + 2 * sp.pi * 1.2 * m.t + 0.4 * sp.sin(2 * sp.pi * m.t)}, duration=1.0)
+        m.trajectory("spin", {"q2": sp.Rational(3, 10) + sp.Rational(12, 5) * sp.pi * m.t
+                                 + sp.Rational(2, 5) * sp.sin(2 * sp.pi * m.t)}, duration=1.0)
     else:
         m.simulation("free_spin", 2.0, initial={"q1": 0.4, "q2": 0.3}, speeds={"q2": 8.0})
     m.simulation("driven", 1.0, initial={"q1": 0.4, "q2": 0.3}, inputs={"tau": 0.5 + 0.3 * sp.sin(7 * m.t)})

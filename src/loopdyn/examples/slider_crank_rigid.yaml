@@ -54,7 +54,7 @@ end_effector: piston
 trajectories:
   spin:
     duration: 1.0
-    motion: {q2: 2.4*pi*t + 0.4*sin(2*pi*t) + 0.3}
+    motion: {q2: 12*pi*t/5 + 2*sin(2*pi*t)/5 + 3/10}
 simulations:
   driven:
     duration: 1.0
