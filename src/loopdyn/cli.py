@@ -488,6 +488,9 @@ def main(argv=None) -> int:
     except LoopdynError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return _RUN_FAILED
+    except BrokenPipeError:          # `loopdyn info … | head`
+        sys.stderr.close()
+        return 0
 
 
 if __name__ == "__main__":

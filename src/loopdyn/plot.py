@@ -97,7 +97,8 @@ def animate(model, t, q, path, fps: int = 20, every: int = 1) -> int:
     pad = 0.05 * max(np.ptp(pts, axis=0).max(), 1e-3)
     fig = plt.figure(figsize=(5.6, 5.0))
     ax = fig.add_subplot() if planar else fig.add_subplot(projection="3d")
-    lines = [ax.plot([], [], "o-", lw=2, ms=3)[0] if planar else ax.plot([], [], [], "o-", lw=2, ms=3)[0]
+    style = dict(color="tab:blue", marker="o", lw=2, ms=3, mfc="k", mec="k")
+    lines = [ax.plot([], [], **style)[0] if planar else ax.plot([], [], [], **style)[0]
              for _ in range(seg.shape[1])]
     ax.set_xlim(lo[0] - pad, hi[0] + pad)
     ax.set_ylim(lo[1] - pad, hi[1] + pad)
@@ -105,6 +106,8 @@ def animate(model, t, q, path, fps: int = 20, every: int = 1) -> int:
         ax.set_aspect("equal")
     else:
         ax.set_zlim(lo[2] - pad, hi[2] + pad)
+        ax.set_box_aspect(hi - lo + 2 * pad)
+        ax.set_zlabel("z0 [m]")
     ax.set_xlabel("x0 [m]")
     ax.set_ylabel("y0 [m]")
     label = ax.set_title("")
