@@ -6,10 +6,18 @@ by ``python -m loopdyn.examples`` and checked against it by the tests.
 from importlib import resources
 from pathlib import Path
 
+from .n_four_bar import n_four_bar
+from .pendulum import pendulum
+from .quick_return import quick_return
+from .rrr3 import rrr3
 from .rss_ppap import rss_ppap, rss_ppap_trajectory
 from .slider_crank import slider_crank
 
 CATALOGUE = {
+    "n_four_bar": n_four_bar,
+    "pendulum": pendulum,
+    "quick_return": quick_return,
+    "rrr3": rrr3,
     "rss_ppap": rss_ppap,
     "slider_crank": slider_crank,
     "slider_crank_rigid": lambda: slider_crank(rigid=True),
@@ -21,4 +29,5 @@ def path(name: str) -> Path:
     return Path(str(resources.files(__package__) / f"{name}.yaml"))
 
 
-__all__ = ["CATALOGUE", "path", "rss_ppap", "rss_ppap_trajectory", "slider_crank"]
+__all__ = ["CATALOGUE", "n_four_bar", "path", "pendulum", "quick_return", "rrr3", "rss_ppap",
+           "rss_ppap_trajectory", "slider_crank"]

@@ -165,7 +165,9 @@ class _Recorder:
         if self.t_eval is None:
             self.add(solver.t, q, u)
             return
-        dense = solver.dense_output()
+        if self.next >= len(self.t_eval) or self.t_eval[self.next] > solver.t:
+            return
+        dense = solver.dense_output()          # costs evaluations: only for steps holding outputs
         while self.next < len(self.t_eval) and self.t_eval[self.next] <= solver.t:
             tk = self.t_eval[self.next]
             self.add(tk, *rhs.state(tk, dense(tk))[:2])
@@ -173,7 +175,10 @@ class _Recorder:
 
 
 def _segment(model, rhs, solver, t1, limit, rec, report):
-    """Step one partition until the end, a conditioning above ``limit`` ('repartition'), or a failure."""
+    """Step one partition until the end, a conditioning above ``limit[0]`` with a better partition
+    at hand ('repartition'), or a failure.  Without a better one — a singular position, where
+    every partition is singular (the N four-bar lying flat) — the limit is raised and the
+    integrator steps across on the partition it has, its error control choosing the steps."""
     while solver.status == "running":
         msg = solver.step()
         if solver.status == "failed":
@@ -182,8 +187,11 @@ def _segment(model, rhs, solver, t1, limit, rec, report):
         rhs.accept(solver.t, q, _accelerations(model, q, u, rhs.tau(solver.t, q, u), solver.t, P.B)[0])
         rec.step(solver, rhs, q, u)
         report(solver.t)
-        if solver.t < t1 and _kappa(model, q, solver.t, rhs.ind_q, rhs.ind_u) > limit:
-            return "repartition", ""
+        if solver.t < t1 and _kappa(model, q, solver.t, rhs.ind_q, rhs.ind_u) > limit[0]:
+            kappa = _kappa(model, q, solver.t, rhs.ind_q, rhs.ind_u)
+            if _choose(model, q, solver.t)[2] < kappa / 2:
+                return "repartition", ""
+            limit[0] = 4 * kappa      # a singular position: every partition is bad, step across on this one
     return "finished", "reached the end of the interval"
 
 
@@ -197,9 +205,10 @@ def simulate(model, t_span, q0, u0=None, tau=None, t_eval=None, method="DOP853",
     t_eval: output times (default: every accepted step).
     independent: names of the independent coordinates to start with (default: best conditioned).
     cond_limit: the partition is re-chosen when ``σ_max(J)/σ_min(Ĵ)`` (of the coordinate or the
-    speed partition) exceeds this (or four
-    times its value at the start of the segment, whichever is larger); the run stops as
-    singular when no partition is better than 1e8.
+    speed partition) exceeds this (or four times its value at the start of the segment,
+    whichever is larger) and another partition is at least twice better; at a singular
+    position none is, and the run steps across on the partition it has.  It stops as
+    singular when no partition is better than 1e8 at a restart.
     progress: optional callable receiving a line at every tenth of the interval.
     """
     t0, t1 = map(float, t_span)
@@ -235,7 +244,7 @@ def simulate(model, t_span, q0, u0=None, tau=None, t_eval=None, method="DOP853",
         solver = _METHODS[method](rhs, t, np.concatenate([q[ind_q], u[ind_u]]), t1, rtol=rtol, atol=atol,
                                   max_step=max_step)
         try:
-            status, message = _segment(model, rhs, solver, t1, max(cond_limit, 4 * kappa), rec, report)
+            status, message = _segment(model, rhs, solver, t1, [max(cond_limit, 4 * kappa)], rec, report)
         except SingularConfigurationError as exc:
             status, message = "singular", f"stopped at a singular configuration: {exc}"
         except LoopdynError as exc:

@@ -1,0 +1,87 @@
+"""Full validation tables: each benchmark problem's reference values beside loopdyn's.
+
+    python benchmarks/validation.py
+
+Prints one table (problem, quantity, reference, loopdyn, error) and the wall time of each
+problem; asserts nothing.  The shortened versions run in CI (tests/test_validation.py).
+"""
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+import test_validation as v  # noqa: E402  (the references live with the tests)
+
+import loopdyn as ld  # noqa: E402
+
+
+def rows_pendulum():
+    model, r, times = v.simulate_pendulum(100.0)
+    for t in times:
+        k = int(np.flatnonzero(np.isclose(r.t, t))[0])
+        for i, axis in enumerate("xy"):
+            yield f"A01 pendulum {axis}({t:g} s) [m]", v.PENDULUM[t][i], r.q[k, i]
+    E = sum(model.energy(r.q, r.u)[:2])
+    yield "A01 pendulum max |E - E0| [J]", 0.0, np.abs(E - E[0]).max()
+    yield "A01 pendulum max |f(q)| [m^2]", 0.0, r.max_residual
+
+
+def rows_four_bar(N, t_end):
+    model, r, times = v.simulate_four_bar(N, t_end)
+    b0 = v.four_bar_b0(r)[1:]
+    for k, t in enumerate(times):
+        for i, name in enumerate(("x", "y", "vx", "vy")):
+            yield f"A02 N={N} {name}({t:g} s)", v.FOUR_BAR[N][t][i], b0[k, i]
+    E = sum(model.energy(r.q, r.u)[:2])
+    yield f"A02 N={N} max |E - E0| [J]", 0.0, np.abs(E - E[0]).max()
+
+
+def rows_rrr3():
+    model, kin, idr = _rrr3()
+    for t, ref in v.RRR3.items():
+        for i in range(3):
+            yield f"3-RRR tau{i + 1}({t:g} s) [N m]", ref[i], idr.tau[int(round(t * 1000)), i]
+
+
+def _rrr3():
+    mech = ld.examples.rrr3()
+    model = ld.compile(ld.derive(mech))
+    kin = ld.inverse_kinematics(model, ld.Trajectory.from_spec(mech.trajectories["thesis"], mech.t),
+                                np.linspace(0, 16, 16001))
+    return model, kin, ld.inverse_dynamics(model, kin)
+
+
+def rows_quick_return():
+    mech = ld.examples.quick_return()
+    model = ld.compile(ld.derive(mech))
+    t = np.linspace(0, 16, 16001)
+    tau = ld.inverse_dynamics(model, ld.inverse_kinematics(
+        model, ld.Trajectory.from_spec(mech.trajectories["thesis"], mech.t), t)).tau[:, 0]
+    yield "quick-return tau(0) [N m]", 0.0365, tau[0]
+    w = t < 4
+    yield "quick-return max tau [N m]", 0.9523, tau[w].max()
+    yield "quick-return t(max) [s]", 2.295, t[w][tau[w].argmax()]
+    yield "quick-return min tau [N m]", -1.0041, tau[w].min()
+    yield "quick-return t(min) [s]", 2.655, t[w][tau[w].argmin()]
+
+
+def main():
+    problems = [("A01 pendulum, 100 s", rows_pendulum), ("A02 N = 2, 10 s", lambda: rows_four_bar(2, 10.0)),
+                ("A02 N = 40, 5 s", lambda: rows_four_bar(40, 5.0)), ("3-RRR, 16 s", rows_rrr3),
+                ("quick-return, 16 s", rows_quick_return)]
+    print(f"{'quantity':36s} {'reference':>16s} {'loopdyn':>20s} {'error':>10s}")
+    walls = []
+    for title, fn in problems:
+        t0 = time.perf_counter()
+        for name, ref, got in fn():
+            print(f"{name:36s} {ref:16.9f} {got:20.12f} {abs(got - ref):10.2e}")
+        walls.append((title, time.perf_counter() - t0))
+    print("\nwall time (derive + compile + solve):")
+    for title, wall in walls:
+        print(f"  {title:24s} {wall:7.1f} s")
+
+
+if __name__ == "__main__":
+    main()
