@@ -119,7 +119,7 @@ def _outputs(args, default):
     return out
 
 
-def _write(model, result, out, npz, console):
+def _write(model, result, out, npz):
     from .io import write_csv, write_npz
     files = [write_csv(out, model, result)]
     if npz:
@@ -186,50 +186,54 @@ def cmd_equations(args) -> int:
     return 0
 
 
-def cmd_ik(args) -> int:
+def _prescribed_motion(args, console, mech, model, default_out):
+    """Trajectory, output path, sample times and inverse kinematics along it."""
     from .solve import inverse_kinematics
-    console = _Console(args.quiet)
-    mech, model = _model(args, console)
     traj = _trajectory(args, mech)
-    out = _outputs(args, f"{mech.name}_ik.csv")
+    out = _outputs(args, f"{mech.name}_{default_out}.csv")
     times = _times(traj.duration, args.dt)
     kin = console.run(f"inverse kinematics, {len(times)} samples", inverse_kinematics, model, traj, times,
                       progress=console.say)
-    files = _write(model, kin, out, args.npz, console)
-    print(f"inverse kinematics of {mech.name}: {len(times)} samples over {traj.duration:g} s, prescribed "
-          f"{', '.join(traj.names)}; max |f(q)| = {kin.residual.max():.1e}")
+    return traj, out, kin
+
+
+def _footer(console, files) -> int:
     print(f"  stages: {console.timings()}")
     print("  wrote " + ", ".join(str(f) for f in files))
     return 0
 
 
+def cmd_ik(args) -> int:
+    console = _Console(args.quiet)
+    mech, model = _model(args, console)
+    traj, out, kin = _prescribed_motion(args, console, mech, model, "ik")
+    files = _write(model, kin, out, args.npz)
+    print(f"inverse kinematics of {mech.name}: {len(kin.t)} samples over {traj.duration:g} s, prescribed "
+          f"{', '.join(traj.names)}; max |f(q)| = {kin.residual.max():.1e}")
+    return _footer(console, files)
+
+
 def cmd_inverse_dynamics(args) -> int:
     from .plot import close, plot_inputs
-    from .solve import inverse_dynamics, inverse_kinematics
+    from .solve import inverse_dynamics
     console = _Console(args.quiet)
     mech, model = _model(args, console)
     if model.k < model.n - model.m:
         raise UnderactuatedError(model.n - model.m, model.k, f" in {mech.name!r}")
-    traj = _trajectory(args, mech)
-    out = _outputs(args, f"{mech.name}_inverse_dynamics.csv")
     ind = _names(args.independent, model.coordinate_names, "--independent") or None
-    times = _times(traj.duration, args.dt)
-    kin = console.run(f"inverse kinematics, {len(times)} samples", inverse_kinematics, model, traj, times,
-                      progress=console.say)
+    traj, out, kin = _prescribed_motion(args, console, mech, model, "inverse_dynamics")
     idr = console.run("inverse dynamics (eq. 19)", inverse_dynamics, model, kin, independent=ind)
-    files = _write(model, idr, out, args.npz, console)
+    files = _write(model, idr, out, args.npz)
     if args.plot:
         fig = plot_inputs(idr, title=f"{mech.name}: inputs")
         fig.savefig(args.plot, dpi=120)
         close(fig)
         files.append(args.plot)
-    print(f"inverse dynamics of {mech.name}: {len(times)} samples over {traj.duration:g} s, "
+    print(f"inverse dynamics of {mech.name}: {len(kin.t)} samples over {traj.duration:g} s, "
           f"independent speeds {', '.join(idr.independent)}")
     for name, unit, (lo, tlo, hi, thi) in zip(idr.input_names, model.input_units, idr.extremes().values()):
         print(f"  {name}: min {lo:+.6g} {unit} at {tlo:.3f} s, max {hi:+.6g} {unit} at {thi:.3f} s")
-    print(f"  stages: {console.timings()}")
-    print("  wrote " + ", ".join(str(f) for f in files))
-    return 0
+    return _footer(console, files)
 
 
 def cmd_simulate(args) -> int:
@@ -261,14 +265,14 @@ def cmd_simulate(args) -> int:
         q0 = assemble(model, q0, fixed=list(initial))        # the given coordinates are kept
     res = console.run(f"direct dynamics over {duration:g} s", simulate, model, (0.0, duration), q0, u0,
                       tau=tau, t_eval=times, progress=console.say)
-    files = _write(model, res, out, args.npz, console)
+    files = _write(model, res, out, args.npz)
     T, U, P = model.energy(res.q, res.u, res.t)
     print(f"simulation of {mech.name}: {res.status} ({res.message}); {len(res.t)} samples to t = "
           f"{res.t[-1]:.6g} s, {res.nfev} evaluations, max |f(q)| = {res.max_residual:.1e}")
     print(f"  energy T + U: {T[0] + U[0]:.9g} J -> {T[-1] + U[-1]:.9g} J; partitions: "
-          + "; ".join(f"t={t:.3g} s: {', '.join(n)}" for t, n in res.partitions))
-    print(f"  stages: {console.timings()}")
-    print("  wrote " + ", ".join(str(f) for f in files))
+          + "; ".join(f"t={t:.3g} s: {', '.join(n)}" for t, n in res.partitions[:5])
+          + (f" … ({len(res.partitions)} in all)" if len(res.partitions) > 5 else ""))
+    _footer(console, files)
     return 0 if res.status == "finished" else _RUN_FAILED
 
 
