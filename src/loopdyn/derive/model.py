@@ -9,7 +9,7 @@ import sympy as sp
 
 from ..errors import ModelError
 from ..mechanism import Mechanism
-from .constraints import Row, eliminate_trivial, raw_rows, select_constraints
+from .constraints import eliminate_trivial, raw_rows, select_constraints
 from .kane import kane
 from .kinematics import Kinematics
 
