@@ -215,6 +215,10 @@ class NumericModel:
             raise ModelError(f"mechanism {self.name!r} names no end-effector frame")
         return self._call("ee_partials", q, None, t)[0]
 
+    @property
+    def has_end_effector(self) -> bool:
+        return "ee_partials" in self._groups
+
     def index(self, names) -> list:
         return self.symbolic.index(names)
 

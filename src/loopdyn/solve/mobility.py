@@ -52,7 +52,7 @@ def mobility(model, q=None, t=0.0) -> MobilityReport:
     p = model.n - rank
     N = scipy.linalg.null_space(J) if rank else np.eye(model.n)
     ee = rot = tr = None
-    if "ee_partials" in model._groups:
+    if model.has_end_effector:
         E = model.ee_partials(q, t) @ N
         ee, rot = _rank(E), _rank(E[:3])
         tr = ee - rot
