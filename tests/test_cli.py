@@ -12,8 +12,9 @@ from loopdyn.plot import stick_figure
 
 
 @pytest.fixture
-def run(tmp_path, capsys, monkeypatch):
+def run(tmp_path, tmp_path_factory, capsys, monkeypatch):
     monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("LOOPDYN_CACHE", str(tmp_path_factory.getbasetemp() / "cache"))
 
     def call(*argv):
         code = main(list(argv) + ["--quiet"] if argv[0] not in ("examples", "plot") else list(argv))

@@ -6,10 +6,14 @@ from loopdyn.cli import main
 from loopdyn.io import read_csv
 
 
-def test_demo_writes_figures_and_csv(tmp_path, capsys):
+def test_demo_writes_figures_and_csv(tmp_path, capsys, monkeypatch):
+    monkeypatch.setenv("LOOPDYN_CACHE", str(tmp_path / "cache"))
     out = tmp_path / "demo"
     assert main(["demo", "--out", str(out), "--quiet"]) == 0
     text = capsys.readouterr().out
+    assert "model from the cache" not in text
+    assert main(["demo", "--out", str(out), "--quiet"]) == 0
+    assert "model from the cache" in capsys.readouterr().out       # the second demo skips derivation
     assert "degrees of freedom p = 3" in text and "3 translations, 0 rotations" in text
     assert "forward round trip" in text and str(out.resolve()) in text
     for name in ("fig5_path.png", "fig6_tau1_tau2.png", "fig7_tau3.png"):

@@ -58,10 +58,13 @@ def _mechanism(spec: str):
 
 
 def _model(args, console):
-    from . import compile as compile_model, derive
+    """The mechanism and its numeric model, from the disk cache when it holds it."""
+    from .io.cache import cached_model
     mech = _mechanism(args.model)
-    sym = console.run("derive", derive, mech, progress=console.say)
-    return mech, console.run("compile", compile_model, sym)
+    model, hit = console.run("model (derive + compile, or the cache)", cached_model, mech, progress=console.say)
+    if hit:
+        console.stages[-1] = ("model from the cache", console.stages[-1][1])
+    return mech, model
 
 
 def _names(text, allowed, what):
@@ -355,15 +358,17 @@ def cmd_animate(args) -> int:
 
 def cmd_demo(args) -> int:
     """Derive, compile, mobility, inverse kinematics, inverse dynamics, forward round trip, plots."""
-    from . import compile as compile_model, derive, examples
+    from . import examples
     from .io import write_csv
+    from .io.cache import cached_model
     from .plot import close, plot_inputs, plot_path
     from .solve import inverse_dynamics, inverse_kinematics, mobility, simulate
 
     out = Path(args.out)
     console = _Console(args.quiet)
-    sym = console.run("derive", derive, examples.rss_ppap(), progress=console.say)
-    model = console.run("compile", compile_model, sym)
+    model, hit = console.run("derive + compile", cached_model, examples.rss_ppap(), progress=console.say)
+    if hit:
+        console.stages[-1] = ("model from the cache", console.stages[-1][1])
     mob = console.run("mobility", mobility, model)
     times = np.round(np.arange(0, 1001) * 1e-3, 12)
     kin = console.run("inverse kinematics", inverse_kinematics, model, examples.rss_ppap_trajectory(), times,

@@ -98,7 +98,12 @@ class _Group:
     batched: object
     scalar: object
     source: str
+    scalar_source: str
     ops: int
+
+    @classmethod
+    def build(cls, name, source, scalar_source, ops):
+        return cls(_build(source, name, True), _build(scalar_source, name, False), source, scalar_source, ops)
 
 
 class NumericModel:
@@ -139,7 +144,7 @@ class NumericModel:
             args = {"q": q, "u": u, "t": [t]} if with_u else {"q": q, "t": [t]}
             src_b, ops = _generate(name, outputs, args, batched=True)
             src_s, _ = _generate(name, outputs, args, batched=False)
-            self._groups[name] = _Group(_build(src_b, name, True), _build(src_s, name, False), src_b, ops)
+            self._groups[name] = _Group.build(name, src_b, src_s, ops)
 
         mat, vec = "matrix", "vector"
         pts = sp.Matrix.hstack(*model.points.values()).T if model.points else sp.zeros(0, 3)
@@ -152,6 +157,17 @@ class NumericModel:
         group("points", [(pts, mat)], False)
         if model.ee_partials is not None:
             group("ee_partials", [(model.ee_partials, mat)], False)
+
+    def __getstate__(self):
+        """Pickled as data: the generated sources, not the functions (see :mod:`loopdyn.io.cache`)."""
+        state = dict(self.__dict__)
+        state["_groups"] = {k: (g.source, g.scalar_source, g.ops) for k, g in self._groups.items()}
+        return state
+
+    def __setstate__(self, state):
+        groups = state.pop("_groups")
+        self.__dict__.update(state)
+        self._groups = {k: _Group.build(k, *v) for k, v in groups.items()}
 
     @staticmethod
     def _parameter_values(model, overrides):
