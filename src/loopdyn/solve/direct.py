@@ -187,8 +187,8 @@ def _segment(model, rhs, solver, t1, limit, rec, report):
         rhs.accept(solver.t, q, _accelerations(model, q, u, rhs.tau(solver.t, q, u), solver.t, P.B)[0])
         rec.step(solver, rhs, q, u)
         report(solver.t)
-        if solver.t < t1 and _kappa(model, q, solver.t, rhs.ind_q, rhs.ind_u) > limit[0]:
-            kappa = _kappa(model, q, solver.t, rhs.ind_q, rhs.ind_u)
+        kappa = _kappa(model, q, solver.t, rhs.ind_q, rhs.ind_u) if solver.t < t1 else 0.0
+        if kappa > limit[0]:
             if _choose(model, q, solver.t)[2] < kappa / 2:
                 return "repartition", ""
             limit[0] = 4 * kappa      # a singular position: every partition is bad, step across on this one

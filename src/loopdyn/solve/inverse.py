@@ -70,21 +70,19 @@ def inverse_kinematics(model, trajectory, times, q_guess=None, progress=None) ->
     guess = np.array(model.guess if q_guess is None else q_guess, dtype=float)
     guess[ind] = qi[0]
     q[0] = assemble(model, guess, fixed=ind, t=times[0])
-    u_prev = ud_prev = None
+    u, ud = np.zeros((N, model.n)), np.zeros((N, model.n))
     for k in range(N):
         if k:
             dt = times[k] - times[k - 1]
-            guess = q[k - 1] + dt * u_prev + 0.5 * dt * dt * ud_prev  # continuation keeps the branch
+            guess = q[k - 1] + dt * u[k - 1] + 0.5 * dt * dt * ud[k - 1]  # continuation keeps the branch
             guess[ind] = qi[k]
             q[k], res[k], it = newton(model, guess, free, times[k])
             if not res[k] <= 1e-10:
                 raise AssemblyError(res[k], q[k], it, model.coordinate_names, f" at sample {k}, t = {times[k]:.6g} s")
-        u_prev = velocities(model, q[k], ui[k], ind, times[k])
-        ud_prev = accelerations(model, q[k], u_prev, udi[k], ind, times[k])
+        u[k] = velocities(model, q[k], ui[k], ind, times[k])
+        ud[k] = accelerations(model, q[k], u[k], udi[k], ind, times[k])
         if progress and (k % max(1, N // 10) == 0 or k == N - 1):
             progress(f"inverse kinematics: sample {k + 1}/{N}")
-    u = velocities(model, q, ui, ind, times)
-    ud = accelerations(model, q, u, udi, ind, times)
     res = np.linalg.norm(model.position(q, times)[0], axis=-1) if model.m_h else np.zeros(N)
     return KinematicsResult(times, q, u, ud, tuple(model.coordinate_names),
                             tuple(model.coordinate_names[i] for i in ind), res)
