@@ -151,12 +151,12 @@ def select_independent(jacobians: list[np.ndarray], complexity: list[int]):
 
 
 def select_constraints(rows: list[Row], nonholonomic_rows, coords, mech: Mechanism, subs: dict, rng):
-    """Choose independent holonomic rows and non-holonomic rows; returns the report pieces."""
+    """Indices of the independent rows kept and of those found dependent (holonomic rows first)."""
     values = mech.parameter_values()
     t0 = 0.0
     q_guess = np.array([c.guess for c in mech.coordinates if c.symbol not in subs], dtype=float)
     if not rows and not nonholonomic_rows:
-        return [], [], [], [q_guess]
+        return [], []
     f_exprs = sp.Matrix([r.expr for r in rows]).xreplace(values).subs(mech.t, t0) if rows else sp.zeros(0, 1)
     if rows:
         Phi = f_exprs.jacobian(coords)
@@ -179,5 +179,4 @@ def select_constraints(rows: list[Row], nonholonomic_rows, coords, mech: Mechani
             parts.append(np.atleast_2d(np.asarray(nh_fn(q), dtype=float)))
         jacs.append(np.vstack(parts))
     complexity = [sp.count_ops(r.expr) for r in rows] + [10**6 + i for i in range(len(nonholonomic_rows))]
-    kept, dropped = select_independent(jacs, complexity)
-    return kept, dropped, jacs, configs
+    return select_independent(jacs, complexity)

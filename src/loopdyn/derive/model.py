@@ -163,7 +163,7 @@ def derive(mech: Mechanism, seed: int = 0, progress=None) -> "SymbolicModel":
     all_subs = {**subs, **u_subs}
     nh_rows = [(r.name, {k.xreplace(subs): v.xreplace(subs) for k, v in r.coefficients.items()},
                 r.rhs.xreplace(subs)) for r in mech.nonholonomic]
-    kept, dropped, _, configs = select_constraints(rows, nh_rows, q, mech, subs, rng)
+    kept, dropped = select_constraints(rows, nh_rows, q, mech, subs, rng)
     labels = [r.label for r in rows] + [r[0] for r in nh_rows]
     report = ConstraintReport(eliminated, vanishing, [labels[i] for i in kept], [labels[i] for i in dropped])
     hol = [rows[i] for i in kept if i < len(rows)]

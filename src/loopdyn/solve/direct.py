@@ -49,10 +49,6 @@ class SimulationResult:
         return self.status == "finished"
 
 
-class _Stop(Exception):
-    pass
-
-
 class _Partitioned:
     """Right-hand side in the independent variables ``y = [q_I, u_I]`` of one partition."""
 
