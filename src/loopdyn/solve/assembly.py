@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import AssemblyError
-from .partition import resolve_indices
+from .partition import complement, resolve_indices
 
 
 def newton(model, q, free, t=0.0, tol=1e-12, max_iter=50):
@@ -47,7 +47,7 @@ def assemble(model, q_guess=None, fixed=(), t=0.0, tol=1e-12, max_iter=50) -> np
     if q0.shape != (model.n,):
         raise ValueError(f"q_guess has shape {q0.shape}, expected ({model.n},)")
     fixed = resolve_indices(model, fixed) or []
-    free = [i for i in range(model.n) if i not in fixed]
+    free = complement(model.n, fixed)
     q, r, it = newton(model, q0, free, t, tol, max_iter)
     if not r <= tol:
         raise AssemblyError(r, q, it, model.coordinate_names,

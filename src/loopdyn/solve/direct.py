@@ -22,7 +22,8 @@ from scipy.integrate import BDF, DOP853, LSODA, RK23, RK45, Radau
 
 from ..errors import LoopdynError, SingularConfigurationError
 from .assembly import assemble, newton
-from .partition import best_dependent, conditioning, partition, resolve_indices
+from .partition import (best_dependent, choose_independent, complement, conditioning, partition,
+                        resolve_indices)
 
 
 _METHODS = {"DOP853": DOP853, "RK45": RK45, "RK23": RK23, "Radau": Radau, "BDF": BDF, "LSODA": LSODA}
@@ -55,7 +56,7 @@ class _Partitioned:
     def __init__(self, model, tau, q, ind_q, ind_u, tol, t):
         self.model, self.tau, self.tol = model, tau, tol
         self.ind_q, self.ind_u = ind_q, ind_u
-        self.dep_q = [i for i in range(model.n) if i not in ind_q]
+        self.dep_q = complement(model.n, ind_q)
         self.nfev = 0
         self.accept(t, np.array(q, dtype=float), np.zeros(model.n))
 
@@ -111,7 +112,7 @@ def forward_dynamics(model, q, u, tau=None, t=0.0, independent=None):
     depend on the choice); default the best-conditioned set.
     """
     q, u = np.asarray(q, dtype=float), np.asarray(u, dtype=float)
-    ind = resolve_indices(model, independent) if independent is not None else _choose(model, q, t)[1]
+    ind = resolve_indices(model, independent) if independent is not None else choose_independent(model, q, t)
     tau = np.zeros(model.k) if tau is None else np.asarray(tau, dtype=float).reshape(model.k)
     return _accelerations(model, q, u, tau, t, partition(model, q, ind, t).B)[1]
 
@@ -128,21 +129,18 @@ def _input_function(tau, k):
 def _choose(model, q, t, prefer=None):
     """Independent coordinates (from ``∂f/∂q``) and speeds (from ``J``), best conditioned unless
     ``prefer`` names them; also the conditioning of the coordinate partition."""
-    Phi = model.position(q, t)[1]
     if prefer is not None:
         ind_q = ind_u = resolve_indices(model, prefer)
     else:
-        dep_q, dep_u = best_dependent(Phi, model.m_h), best_dependent(model.velocity(q, t)[0], model.m)
-        ind_q = [i for i in range(model.n) if i not in dep_q]
-        ind_u = [i for i in range(model.n) if i not in dep_u]
+        ind_q = complement(model.n, best_dependent(model.position(q, t)[1], model.m_h))
+        ind_u = choose_independent(model, q, t)
     return ind_q, ind_u, _kappa(model, q, t, ind_q, ind_u)
 
 
 def _kappa(model, q, t, ind_q, ind_u) -> float:
     """Conditioning of a partition: the worse of the coordinate and the speed partitions."""
-    dep = lambda ind: [i for i in range(model.n) if i not in ind]  # noqa: E731
-    kq = float(conditioning(model.position(q, t)[1], dep(ind_q))) if model.m_h else 1.0
-    ku = float(conditioning(model.velocity(q, t)[0], dep(ind_u))) if model.m else 1.0
+    kq = float(conditioning(model.position(q, t)[1], complement(model.n, ind_q))) if model.m_h else 1.0
+    ku = float(conditioning(model.velocity(q, t)[0], complement(model.n, ind_u))) if model.m else 1.0
     return max(kq, ku)
 
 

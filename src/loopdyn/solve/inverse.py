@@ -8,7 +8,8 @@ from scipy.interpolate import CubicSpline
 
 from ..errors import AssemblyError, SingularConfigurationError, UnderactuatedError
 from .assembly import assemble, newton
-from .partition import (accelerations, default_independent, partition, resolve_indices, velocities)
+from .partition import (accelerations, complement, default_independent, partition, resolve_indices,
+                        velocities)
 
 
 @dataclass(frozen=True)
@@ -62,7 +63,7 @@ def inverse_kinematics(model, trajectory, times, q_guess=None, progress=None) ->
     """
     times = np.asarray(times, dtype=float)
     ind = resolve_indices(model, trajectory.names)
-    free = [i for i in range(model.n) if i not in ind]
+    free = complement(model.n, ind)
     qi, ui, udi = trajectory.sample(times)
     N = len(times)
     q = np.zeros((N, model.n))

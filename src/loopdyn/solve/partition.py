@@ -39,6 +39,12 @@ def resolve_indices(model, independent) -> list:
     return out
 
 
+def complement(n: int, indices) -> list:
+    """The indices of ``range(n)`` not in ``indices``, in order (dependent from independent)."""
+    chosen = set(indices)
+    return [i for i in range(n) if i not in chosen]
+
+
 def conditioning(J: np.ndarray, dep) -> np.ndarray:
     """``σ_max(J) / σ_min(Ĵ)`` with ``Ĵ = J[:, dep]``, batched over leading axes.
 
@@ -69,11 +75,10 @@ def choose_independent(model, q, t=0.0, prefer=None) -> list:
     n, m = model.n, model.m
     if prefer is not None:
         ind = resolve_indices(model, prefer)
-        dep = [i for i in range(n) if i not in ind]
+        dep = complement(n, ind)
         if len(dep) == m and conditioning(J, dep) < 1e8:
             return ind
-    dep = best_dependent(J, m)
-    return [i for i in range(n) if i not in dep]
+    return complement(n, best_dependent(J, m))
 
 
 def default_independent(model, q, t=0.0) -> list:
@@ -89,7 +94,7 @@ def default_independent(model, q, t=0.0) -> list:
 
 def _split(model, independent):
     ind = resolve_indices(model, independent)
-    dep = [i for i in range(model.n) if i not in ind]
+    dep = complement(model.n, ind)
     if len(dep) != model.m:
         raise ModelError(f"{len(ind)} independent speeds given ({[model.coordinate_names[i] for i in ind]}); "
                          f"the model has n - m = {model.n - model.m}")
