@@ -89,7 +89,23 @@ class _Partitioned:
             # a trial stage off the reachable set: NaN makes the integrator reject the step and
             # shrink it; a real singularity is caught at the accepted states
             return np.full(len(y), np.nan)
+        self._last = (t, y.copy(), q, u, qd)
         return np.concatenate([qd[self.ind_q], ud[self.ind_u]])
+
+    def accepted(self, t, y):
+        """Full ``q``, ``u`` at an accepted step, which becomes Newton's new reference.
+
+        The Runge-Kutta methods end each step by evaluating the right-hand side at the new
+        state (for the error estimate and the next step), so that evaluation is reused.
+        """
+        last = getattr(self, "_last", None)
+        if last is not None and last[0] == t and np.array_equal(last[1], y):
+            q, u, qd = last[2:]
+        else:
+            q, u, P = self.state(t, y)
+            qd = _accelerations(self.model, q, u, self.tau(t, q, u), t, P.B)[0]
+        self.accept(t, q, qd)
+        return q, u
 
 
 def _accelerations(model, q, u, tau, t, B):
@@ -177,8 +193,7 @@ def _segment(model, rhs, solver, t1, limit, rec, report):
         msg = solver.step()
         if solver.status == "failed":
             return "failed", f"integrator failed at t = {solver.t:.6g} s: {msg}"
-        q, u, P = rhs.state(solver.t, solver.y)
-        rhs.accept(solver.t, q, _accelerations(model, q, u, rhs.tau(solver.t, q, u), solver.t, P.B)[0])
+        q, u = rhs.accepted(solver.t, solver.y)
         rec.step(solver, rhs, q, u)
         report(solver.t)
         kappa = _kappa(model, q, solver.t, rhs.ind_q, rhs.ind_u) if solver.t < t1 else 0.0
