@@ -57,14 +57,18 @@ def _mechanism(spec: str):
     raise BadInput(f"{spec!r} is neither a model file nor a built-in example (`loopdyn examples` lists them)")
 
 
-def _model(args, console):
-    """The mechanism and its numeric model, from the disk cache when it holds it."""
+def _numeric(console, mech):
+    """The numeric model of ``mech``, from the disk cache when it holds it (a stage either way)."""
     from .io.cache import cached_model
-    mech = _mechanism(args.model)
-    model, hit = console.run("model (derive + compile, or the cache)", cached_model, mech, progress=console.say)
+    model, hit = console.run("derive + compile", cached_model, mech, progress=console.say)
     if hit:
         console.stages[-1] = ("model from the cache", console.stages[-1][1])
-    return mech, model
+    return model
+
+
+def _model(args, console):
+    mech = _mechanism(args.model)
+    return mech, _numeric(console, mech)
 
 
 def _names(text, allowed, what):
@@ -228,9 +232,7 @@ def cmd_inverse_dynamics(args) -> int:
     idr = console.run("inverse dynamics (eq. 19)", inverse_dynamics, model, kin, independent=ind)
     files = _write(model, idr, out, args.npz)
     if args.plot:
-        fig = plot_inputs(idr, title=f"{mech.name}: inputs")
-        fig.savefig(args.plot, dpi=120)
-        close(fig)
+        close(plot_inputs(idr, title=f"{mech.name}: inputs", path=args.plot))
         files.append(args.plot)
     print(f"inverse dynamics of {mech.name}: {len(kin.t)} samples over {traj.duration:g} s, "
           f"independent speeds {', '.join(idr.independent)}")
@@ -360,15 +362,12 @@ def cmd_demo(args) -> int:
     """Derive, compile, mobility, inverse kinematics, inverse dynamics, forward round trip, plots."""
     from . import examples
     from .io import write_csv
-    from .io.cache import cached_model
     from .plot import close, plot_inputs, plot_path
     from .solve import inverse_dynamics, inverse_kinematics, mobility, simulate
 
     out = Path(args.out)
     console = _Console(args.quiet)
-    model, hit = console.run("derive + compile", cached_model, examples.rss_ppap(), progress=console.say)
-    if hit:
-        console.stages[-1] = ("model from the cache", console.stages[-1][1])
+    model = _numeric(console, examples.rss_ppap())
     mob = console.run("mobility", mobility, model)
     times = np.round(np.arange(0, 1001) * 1e-3, 12)
     kin = console.run("inverse kinematics", inverse_kinematics, model, examples.rss_ppap_trajectory(), times,
@@ -383,12 +382,13 @@ def cmd_demo(args) -> int:
 
     def outputs():
         files = [write_csv(out / "inverse_dynamics.csv", model, idr)]
-        for name, fig in (("fig5_path.png", plot_path(kin, title="Fig. 5: imposed end-effector path")),
-                          ("fig6_tau1_tau2.png", plot_inputs(idr, ["tau1", "tau2"], "N m",
-                                                             title="Fig. 6: revolute actuator torques")),
-                          ("fig7_tau3.png", plot_inputs(idr, ["tau3"], "N", title="Fig. 7: prismatic actuator force"))):
-            fig.savefig(out / name, dpi=120)
-            close(fig)
+        figures = {"fig5_path.png": lambda p: plot_path(kin, title="Fig. 5: imposed end-effector path", path=p),
+                   "fig6_tau1_tau2.png": lambda p: plot_inputs(idr, ["tau1", "tau2"], "N m", path=p,
+                                                               title="Fig. 6: revolute actuator torques"),
+                   "fig7_tau3.png": lambda p: plot_inputs(idr, ["tau3"], "N", path=p,
+                                                          title="Fig. 7: prismatic actuator force")}
+        for name, draw in figures.items():
+            close(draw(out / name))
             files.append(out / name)
         return files
     files = console.run("plots and CSV", outputs)
