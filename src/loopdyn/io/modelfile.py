@@ -113,6 +113,16 @@ class _Reader:
                 raise self.error(path, f"{kind} needs key {missing[0]!r}")
         return value
 
+    def entries(self, data, section, kind=None, named=False):
+        """``(name, key path, spec)`` of each entry of a section: a mapping by name (``named``) or a
+        list (name None); each spec is checked against ``kind``'s keys when given."""
+        if named:
+            items = ((str(k), f"{section}.{k}", v) for k, v in self.mapping(data.get(section, {}), section).items())
+        else:
+            items = ((None, f"{section}[{i}]", v) for i, v in enumerate(self.sequence(data.get(section, []), section)))
+        for name, path, spec in items:
+            yield name, path, (self.mapping(spec, path, kind) if kind else spec)
+
     def sequence(self, value, path):
         if not isinstance(value, list):
             raise self.error(path, f"expected a list, got {type(value).__name__}")
@@ -157,24 +167,19 @@ def loads(text: str, file="<string>") -> Mechanism:
         raise r.error("loopdyn", f"format version {data['loopdyn']!r} is not supported (expected {FORMAT})")
     m = Mechanism(str(data.get("name", Path(str(file)).stem)), description=str(data.get("description", "")))
     symbols = {}
-    for name, spec in r.mapping(data.get("parameters", {}), "parameters").items():
-        path = f"parameters.{name}"
+    for name, path, spec in r.entries(data, "parameters", named=True):
         if not isinstance(spec, dict):
             spec = {"value": spec}
         r.mapping(spec, path, "parameter")
         with r.at(path):
             symbols[name] = m.parameter(str(name), r.number(spec["value"], f"{path}.value"), spec.get("unit", ""))
-    for name, spec in r.mapping(data.get("coordinates", {}), "coordinates").items():
-        path = f"coordinates.{name}"
-        r.mapping(spec, path, "coordinate")
+    for name, path, spec in r.entries(data, "coordinates", "coordinate", named=True):
         with r.at(path):
             symbols[name] = m.coordinate(str(name), spec["role"], r.number(spec.get("guess", 0.0), f"{path}.guess"),
                                          spec.get("unit", ""))
     symbols["t"] = m.t
     speeds = {f"u_{c.name}": m.speed_symbol(c.name) for c in m.coordinates}
-    for name, spec in r.mapping(data.get("frames", {}), "frames").items():
-        path = f"frames.{name}"
-        r.mapping(spec, path, "frame")
+    for name, path, spec in r.entries(data, "frames", "frame", named=True):
         with r.at(path):
             T = parse(spec.get("transform", "trans(0, 0, 0)"), symbols, transforms=True)
             m.frame(str(name), str(spec["parent"]), T)
@@ -191,9 +196,7 @@ def loads(text: str, file="<string>") -> Mechanism:
 
 
 def _read_bodies(r, data, m, symbols):
-    for i, spec in enumerate(r.sequence(data.get("bodies", []), "bodies")):
-        path = f"bodies[{i}]"
-        r.mapping(spec, path, "body")
+    for _, path, spec in r.entries(data, "bodies", "body"):
         with r.at(path):
             com = _vector(r, spec.get("com", [0, 0, 0]), f"{path}.com", symbols)
             inertia = _inertia(r, spec["inertia"], f"{path}.inertia", symbols) if "inertia" in spec else None
@@ -202,19 +205,13 @@ def _read_bodies(r, data, m, symbols):
 
 
 def _read_constraints(r, data, m, symbols):
-    for i, spec in enumerate(r.sequence(data.get("loops", []), "loops")):
-        path = f"loops[{i}]"
-        r.mapping(spec, path, "loop")
+    for _, path, spec in r.entries(data, "loops", "loop"):
         with r.at(path):
             m.loop(str(spec["a"]), str(spec["b"]), spec.get("components", "position"), spec.get("name"))
-    for i, spec in enumerate(r.sequence(data.get("constraints", []), "constraints")):
-        path = f"constraints[{i}]"
-        r.mapping(spec, path, "constraint")
+    for _, path, spec in r.entries(data, "constraints", "constraint"):
         with r.at(path):
             m.constraint(parse(spec["expr"], symbols), spec.get("name"))
-    for i, spec in enumerate(r.sequence(data.get("nonholonomic", []), "nonholonomic")):
-        path = f"nonholonomic[{i}]"
-        r.mapping(spec, path, "nonholonomic")
+    for _, path, spec in r.entries(data, "nonholonomic", "nonholonomic"):
         with r.at(path):
             coeffs = {str(k): parse(v, symbols) for k, v in r.mapping(spec["coefficients"], f"{path}.coefficients").items()}
             m.nonholonomic_constraint(coeffs, parse(spec.get("rhs", 0), symbols), spec.get("name"))
@@ -225,8 +222,7 @@ def _read_constraints(r, data, m, symbols):
 
 
 def _read_loads(r, data, m, symbols, with_speeds):
-    for i, spec in enumerate(r.sequence(data.get("loads", []), "loads")):
-        path = f"loads[{i}]"
+    for _, path, spec in r.entries(data, "loads"):
         kind = r.mapping(spec, path).get("type")
         if kind not in ("gravity", "force", "torque", "spring", "joint_spring", "joint_damper"):
             raise r.error(f"{path}.type", f"load type {kind!r} is not one of gravity, force, torque, spring, "
@@ -253,9 +249,7 @@ def _read_loads(r, data, m, symbols, with_speeds):
 
 
 def _read_actuators(r, data, m, symbols):
-    for i, spec in enumerate(r.sequence(data.get("actuators", []), "actuators")):
-        path = f"actuators[{i}]"
-        r.mapping(spec, path, "actuator")
+    for _, path, spec in r.entries(data, "actuators", "actuator"):
         opt = lambda key: _vector(r, spec[key], f"{path}.{key}", symbols) if key in spec else (0, 0, 0)  # noqa: E731
         with r.at(path):
             if "joint" in spec:
@@ -268,16 +262,12 @@ def _read_actuators(r, data, m, symbols):
 
 
 def _read_studies(r, data, m, symbols, with_speeds):
-    for name, spec in r.mapping(data.get("trajectories", {}), "trajectories").items():
-        path = f"trajectories.{name}"
-        r.mapping(spec, path, "trajectory")
+    for name, path, spec in r.entries(data, "trajectories", "trajectory", named=True):
         motion = r.mapping(spec["motion"], f"{path}.motion")
         with r.at(path):
             m.trajectory(str(name), {str(k): parse(v, symbols) for k, v in motion.items()},
                          r.number(spec.get("duration", 1.0), f"{path}.duration"))
-    for name, spec in r.mapping(data.get("simulations", {}), "simulations").items():
-        path = f"simulations.{name}"
-        r.mapping(spec, path, "simulation")
+    for name, path, spec in r.entries(data, "simulations", "simulation", named=True):
         values = {key: {str(k): r.number(v, f"{path}.{key}.{k}") for k, v in
                         r.mapping(spec.get(key, {}), f"{path}.{key}").items()} for key in ("initial", "speeds")}
         inputs = {str(k): parse(v, with_speeds) for k, v in r.mapping(spec.get("inputs", {}), f"{path}.inputs").items()}
