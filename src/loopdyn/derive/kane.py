@@ -53,8 +53,7 @@ def inertia_terms(kin: Kinematics, gravity: sp.Matrix | None):
     n = len(kin.u)
     M, gstar, U = sp.zeros(n, n), sp.zeros(n, 1), sp.Integer(0)
     for body in kin.mech.bodies:
-        sub = (lambda e: e.xreplace(kin.subs)) if kin.subs else (lambda e: e)
-        mass, I = sub(body.mass), sub(body.inertia)
+        mass, I = kin.sub(body.mass), kin.sub(body.inertia)
         w = kin.omega(body.frame)
         if mass != 0:
             v = kin.point_velocity(body.frame, body.com)
@@ -75,7 +74,7 @@ def active_terms(kin: Kinematics):
     """``g = -F`` of every load but gravity (eq. 14), with potential energy and dissipated power."""
     n = len(kin.u)
     g, U, P = sp.zeros(n, 1), sp.Integer(0), sp.Integer(0)
-    sub = (lambda e: e.xreplace(kin.subs)) if kin.subs else (lambda e: e)
+    sub = kin.sub
     for load in kin.mech.loads:
         if isinstance(load, PointForce):
             g -= _generalised(kin, sub(load.vector), load.frame, load.point, load.reaction, load.reaction_point)
@@ -104,7 +103,7 @@ def actuator_map(kin: Kinematics) -> sp.Matrix:
     cols = []
     for act in kin.mech.actuators:
         if act.kind == "joint":
-            x = act.variable.xreplace(kin.subs) if kin.subs else act.variable
+            x = kin.sub(act.variable)
             cols.append(kin.gradient_in_u(x).T)
         else:
             point = act.point if act.kind == "force" else None

@@ -31,6 +31,15 @@ class Kinematics:
         self._pose: dict[str, Transform] = {BASE: Transform()}
         self._twist: dict[str, tuple] = {}
 
+    def sub(self, expr):
+        """``expr`` (expression, matrix or transform) with the eliminated coordinates replaced."""
+        if not self.subs:
+            return expr
+        return expr.subs(self.subs) if isinstance(expr, Transform) else expr.xreplace(self.subs)
+
+    def local_transform(self, frame: str) -> Transform:
+        return self.sub(self.mech.frames[frame].transform)
+
     # -- differentiation along motions ---------------------------------------------------
     def rate(self, expr) -> sp.Expr:
         """``d/dt`` of a function of ``(q, t)`` (or of ``(q, u, t)`` with ``u`` held fixed)."""
@@ -54,14 +63,12 @@ class Kinematics:
         """``N_T_frame`` with trivial coordinates eliminated."""
         if frame not in self._pose:
             f = self.mech.frames[frame]
-            local = f.transform.subs(self.subs) if self.subs else f.transform
-            self._pose[frame] = self.pose(f.parent) * local
+            self._pose[frame] = self.pose(f.parent) * self.local_transform(frame)
         return self._pose[frame]
 
     def point(self, frame: str, local) -> sp.Matrix:
         """Base-frame position [m] of a point with coordinates ``local`` in ``frame``."""
-        local = sp.Matrix(local).xreplace(self.subs) if self.subs else sp.Matrix(local)
-        return self.pose(frame).point(local)
+        return self.pose(frame).point(self.sub(sp.Matrix(local)))
 
     def _factor_rate(self, f) -> sp.Matrix:
         """Angular velocity contributed by one rotation factor, in the factor's rotated components."""
@@ -80,7 +87,7 @@ class Kinematics:
             return sp.zeros(3, 1), sp.zeros(3, 1)
         if frame not in self._twist:
             f = self.mech.frames[frame]
-            local = f.transform.subs(self.subs) if self.subs else f.transform
+            local = self.local_transform(frame)
             v, w = self.twist(f.parent)
             v = v + _cross(w, local.p) + self.rate_vector(local.p)
             for r in local.rotations:
@@ -105,7 +112,7 @@ class Kinematics:
 
         ``c`` may depend on coordinates (a point sliding in the frame, an elastic rod's centre).
         """
-        local = sp.Matrix(local).xreplace(self.subs) if self.subs else sp.Matrix(local)
+        local = self.sub(sp.Matrix(local))
         v, w = self.twist(frame)
         return v + _cross(w, local) + self.rate_vector(local)
 
