@@ -44,8 +44,9 @@ _NUMPY_NS = ({name: getattr(np, name) for name in _FUNCS if hasattr(np, name)}
                 "abs": np.abs, "pi": np.pi, "e": np.e})
 
 
-def _generate(name: str, outputs: list, args: dict, batched: bool) -> tuple[str, int]:
-    """Source of ``def name(q, u, t)`` returning the output arrays; also the op count after CSE.
+def _generate(name: str, outputs: list, args: dict) -> tuple[str, str, int]:
+    """Sources of ``def name(q, u, t)`` returning the output arrays — batched and scalar — from one
+    CSE and one printing of each expression; also the op count after CSE.
 
     ``outputs``: list of (SymPy matrix, shape) with shape () for scalars.
     ``args``: argument name -> list of SymPy symbols it unpacks to (``t`` maps to one symbol).
@@ -57,33 +58,32 @@ def _generate(name: str, outputs: list, args: dict, batched: bool) -> tuple[str,
         for idx, e in enumerate(flat):
             if e != 0:
                 entries.append(e)
-                where.append((k, np.unravel_index(idx, shape) if shape else ()))
+                where.append((k, [str(int(i)) for i in np.unravel_index(idx, shape)] if shape else []))
     repl, reduced = sp.cse(entries, symbols=sp.numbered_symbols("_x"), order="none")
     ops = sum(sp.count_ops(e) for _, e in repl) + sum(sp.count_ops(e) for e in reduced)
-    lines = [f"def {name}({', '.join(args)}):"]
-    for arg, syms in args.items():
-        if arg == "t":
-            lines.append(f"    {syms[0]} = t")
-        elif syms:
-            if batched:
+    body = [f"    {sym} = {printer.doprint(e)}" for sym, e in repl]
+    body += [f"    _o{k} = np.zeros(_shape + {tuple(shape)!r})" for k, (_, shape) in enumerate(outputs)]
+    values = [printer.doprint(e) for e in reduced]
+    ret = "    return " + ", ".join(f"_o{k}" for k in range(len(outputs))) + ("," if len(outputs) == 1 else "")
+    first = next((a for a, syms in args.items() if a != "t" and syms), None)
+
+    def source(batched: bool) -> str:
+        lines = [f"def {name}({', '.join(args)}):"]
+        for arg, syms in args.items():
+            if arg == "t":
+                lines.append(f"    {syms[0]} = t")
+            elif syms and batched:
                 lines += [f"    {s} = {arg}[..., {i}]" for i, s in enumerate(syms)]
-            else:
+            elif syms:
                 lines.append(f"    {', '.join(map(str, syms))}{',' if len(syms) == 1 else ''} = {arg}")
-    first = next((a for a, s in args.items() if a != "t" and s), None)
-    shape_expr = f"{first}.shape[:-1]" if batched and first else "()"
-    if batched and first:
-        lines.append(f"    _shape = np.broadcast_shapes({shape_expr}, np.shape(t))")
-    else:
-        lines.append("    _shape = ()")
-    for sym, e in repl:
-        lines.append(f"    {sym} = {printer.doprint(e)}")
-    for k, (_, shape) in enumerate(outputs):
-        lines.append(f"    _o{k} = np.zeros(_shape + {tuple(shape)!r})")
-    for (k, idx), e in zip(where, reduced):
-        key = ", ".join(["..."] + [str(int(i)) for i in idx]) if batched else ", ".join(str(int(i)) for i in idx)
-        lines.append(f"    _o{k}[{key or '...'}] = {printer.doprint(e)}")
-    lines.append("    return " + ", ".join(f"_o{k}" for k in range(len(outputs))) + ("," if len(outputs) == 1 else ""))
-    return "\n".join(lines) + "\n", ops
+        lines.append(f"    _shape = np.broadcast_shapes({first}.shape[:-1], np.shape(t))" if batched and first
+                     else "    _shape = ()")
+        lines += body
+        for (k, idx), value in zip(where, values):
+            key = ", ".join((["..."] if batched else []) + idx) or "..."
+            lines.append(f"    _o{k}[{key}] = {value}")
+        return "\n".join(lines + [ret]) + "\n"
+    return source(True), source(False), ops
 
 
 def _build(source: str, name: str, batched: bool):
@@ -142,9 +142,7 @@ class NumericModel:
                 outputs.append((e, shape))
             self._check_free(name, outputs, set(q) | set(u) | {t})
             args = {"q": q, "u": u, "t": [t]} if with_u else {"q": q, "t": [t]}
-            src_b, ops = _generate(name, outputs, args, batched=True)
-            src_s, _ = _generate(name, outputs, args, batched=False)
-            self._groups[name] = _Group.build(name, src_b, src_s, ops)
+            self._groups[name] = _Group.build(name, *_generate(name, outputs, args))
 
         mat, vec = "matrix", "vector"
         pts = sp.Matrix.hstack(*model.points.values()).T if model.points else sp.zeros(0, 3)
