@@ -296,7 +296,7 @@ def _input_function(mech, model, inputs):
 def plot_csv(path, inputs=None, coordinates=None, path3d=None, title=""):
     """The figure ``loopdyn plot`` draws from a results CSV (lines are the CSV's columns)."""
     from .io import read_csv
-    from .plot import plot_path, plot_series
+    from .plot import plot_series, plot_xyz
     try:
         names, units, table = read_csv(path)
     except (OSError, ValueError, IndexError) as exc:
@@ -309,11 +309,7 @@ def plot_csv(path, inputs=None, coordinates=None, path3d=None, title=""):
         chosen = _names(path3d, names, "--path")
         if len(chosen) != 3:
             raise BadInput("--path needs three coordinates")
-
-        class _R:
-            coordinate_names = names
-            q = table
-        return plot_path(_R, chosen, title=title or "path")
+        return plot_xyz(table[:, [col[n] for n in chosen]], chosen, title=title or "path")
     chosen = _names(inputs or coordinates, names, "--inputs/--coordinates")
     if not chosen:
         chosen = [n for n in names if n.startswith("tau")] or [n for n in names[1:] if not n.startswith("u_")]

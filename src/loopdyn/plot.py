@@ -51,9 +51,13 @@ def plot_coordinates(result, names=None, path=None, title: str = ""):
 
 
 def plot_path(result, names=("q1", "q2", "q3"), path=None, title: str = "end-effector path"):
-    """The 3-D path of three coordinates (e.g. the end-effector's position), start and end marked."""
+    """The 3-D path of three coordinates of a result (e.g. the end-effector's position)."""
     cols = [result.coordinate_names.index(n) for n in names]
-    xyz = result.q[:, cols]
+    return plot_xyz(result.q[:, cols], names, path, title)
+
+
+def plot_xyz(xyz, names, path=None, title: str = "path"):
+    """A 3-D path ``xyz`` (N, 3) [m] with axes labelled by ``names``, start and end marked."""
     fig = plt.figure(figsize=(5.6, 5.0))
     ax = fig.add_subplot(projection="3d")
     ax.plot(*xyz.T, lw=1.8)
