@@ -1,10 +1,10 @@
-"""``compile(model, params) -> NumericModel``: CSE and NumPy code generation.
+"""``compile(model, params) -> NumericModel``: CSE and code generation.
 
-Each group of outputs (position, velocity, dynamics, …) becomes one generated Python
-function whose common sub-expressions are shared across all its outputs.  The same
-source is generated twice: a batched variant over a leading sample axis (NumPy
-ufuncs, a whole trajectory per call) and a scalar variant on Python floats (``math``),
-which is what an integrator calls one state at a time.  No SymPy at run time.
+Each group of outputs (position, velocity, dynamics, …) becomes one generated function
+whose common sub-expressions are shared across all its outputs.  One CSE is printed
+three times: a batched Python variant over a leading sample axis (NumPy ufuncs, a whole
+trajectory per call), a scalar Python variant on floats (``math``), and C (see
+:mod:`loopdyn.native`), built into machine code at first use.  No SymPy at run time.
 """
 from __future__ import annotations
 
@@ -18,10 +18,12 @@ from sympy.printing.pycode import PythonCodePrinter
 
 from .derive.model import SymbolicModel
 from .errors import ModelError
+from .native.codegen import NATIVE_GROUPS, c_function, c_source
 
 
 class _Printer(PythonCodePrinter):
-    """Python code with bare function names and floats printed to the last bit."""
+    """Expressions that are valid Python and C alike: bare function names, floats to the last
+    bit, small integer powers as products and other powers as ``pow``."""
 
     def __init__(self):
         super().__init__({"fully_qualified_modules": False, "inline": True})
@@ -35,23 +37,47 @@ class _Printer(PythonCodePrinter):
     def _print_Half(self, expr):
         return "0.5"
 
+    def _print_Pi(self, expr):
+        return repr(math.pi)
+
+    def _print_Exp1(self, expr):
+        return repr(math.e)
+
+    def _print_Pow(self, expr, rational=False):
+        base, exp = expr.args
+        b = self.parenthesize(base, 0)
+        if exp.is_Integer and 1 <= abs(int(exp)) <= 4:
+            product = "*".join([b] * abs(int(exp)))
+            return f"({product})" if exp > 0 else f"(1.0/({product}))"
+        if exp == sp.S.Half:
+            return f"sqrt({self._print(base)})"
+        if exp == -sp.S.Half:
+            return f"(1.0/sqrt({self._print(base)}))"
+        return f"pow({self._print(base)}, {self._print(exp)})"
+
 
 _FUNCS = ("sin", "cos", "tan", "asin", "acos", "atan", "atan2", "sinh", "cosh", "tanh",
           "exp", "log", "sqrt")
-_MATH_NS = {name: getattr(math, name) for name in _FUNCS} | {"abs": abs, "pi": math.pi, "e": math.e}
+_MATH_NS = {name: getattr(math, name) for name in _FUNCS} | {"abs": abs, "pow": math.pow}
 _NUMPY_NS = ({name: getattr(np, name) for name in _FUNCS if hasattr(np, name)}
              | {"asin": np.arcsin, "acos": np.arccos, "atan": np.arctan, "atan2": np.arctan2,
-                "abs": np.abs, "pi": np.pi, "e": np.e})
+                "abs": np.abs, "pow": np.power})
 
 
-def _generate(name: str, outputs: list, args: dict) -> tuple[str, str, int]:
-    """Sources of ``def name(q, u, t)`` returning the output arrays — batched and scalar — from one
-    CSE and one printing of each expression; also the op count after CSE.
+@dataclass(frozen=True)
+class _Reduced:
+    """One group after CSE: ``repl`` (symbol, expression) pairs, the reduced non-zero entries,
+    where each goes (output index, index strings), the output shapes and the op count."""
 
-    ``outputs``: list of (SymPy matrix, shape) with shape () for scalars.
-    ``args``: argument name -> list of SymPy symbols it unpacks to (``t`` maps to one symbol).
-    """
-    printer = _Printer()
+    repl: list                  # (symbol name, printed expression)
+    reduced: list               # printed expressions
+    where: list
+    shapes: list
+    ops: int
+
+
+def _cse(outputs: list) -> _Reduced:
+    """``outputs``: list of (SymPy matrix, shape) with shape () for scalars."""
     entries, where = [], []
     for k, (mat, shape) in enumerate(outputs):
         flat = [mat] if shape == () else list(mat)
@@ -61,10 +87,19 @@ def _generate(name: str, outputs: list, args: dict) -> tuple[str, str, int]:
                 where.append((k, [str(int(i)) for i in np.unravel_index(idx, shape)] if shape else []))
     repl, reduced = sp.cse(entries, symbols=sp.numbered_symbols("_x"), order="none")
     ops = sum(sp.count_ops(e) for _, e in repl) + sum(sp.count_ops(e) for e in reduced)
-    body = [f"    {sym} = {printer.doprint(e)}" for sym, e in repl]
-    body += [f"    _o{k} = np.zeros(_shape + {tuple(shape)!r})" for k, (_, shape) in enumerate(outputs)]
-    values = [printer.doprint(e) for e in reduced]
-    ret = "    return " + ", ".join(f"_o{k}" for k in range(len(outputs))) + ("," if len(outputs) == 1 else "")
+    printer = _Printer()
+    return _Reduced([(str(sym), printer.doprint(e)) for sym, e in repl], [printer.doprint(e) for e in reduced],
+                    where, [tuple(shape) for _, shape in outputs], ops)
+
+
+def _python_sources(name: str, g: _Reduced, args: dict) -> tuple[str, str]:
+    """Sources of ``def name(q, u, t)`` returning the output arrays, batched and scalar, from one
+    printing of each expression.  ``args``: argument name -> the SymPy symbols it unpacks to
+    (``t`` maps to one symbol)."""
+    body = [f"    {sym} = {e}" for sym, e in g.repl]
+    body += [f"    _o{k} = np.zeros(_shape + {shape!r})" for k, shape in enumerate(g.shapes)]
+    values = g.reduced
+    ret = "    return " + ", ".join(f"_o{k}" for k in range(len(g.shapes))) + ("," if len(g.shapes) == 1 else "")
     first = next((a for a, syms in args.items() if a != "t" and syms), None)
 
     def source(batched: bool) -> str:
@@ -79,17 +114,17 @@ def _generate(name: str, outputs: list, args: dict) -> tuple[str, str, int]:
         lines.append(f"    _shape = np.broadcast_shapes({first}.shape[:-1], np.shape(t))" if batched and first
                      else "    _shape = ()")
         lines += body
-        for (k, idx), value in zip(where, values):
+        for (k, idx), value in zip(g.where, values):
             key = ", ".join((["..."] if batched else []) + idx) or "..."
             lines.append(f"    _o{k}[{key}] = {value}")
         return "\n".join(lines + [ret]) + "\n"
-    return source(True), source(False), ops
+    return source(True), source(False)
 
 
 def _build(source: str, name: str, batched: bool):
     namespace = dict(_NUMPY_NS if batched else _MATH_NS)
     namespace["np"] = np
-    exec(builtins.compile(source, f"<loopdyn:{name}>", "exec"), namespace)  # generated by _generate, not user text
+    exec(builtins.compile(source, f"<loopdyn:{name}>", "exec"), namespace)  # generated by _python_sources, not user text
     return namespace[name]
 
 
@@ -132,6 +167,7 @@ class NumericModel:
         t = sp.Symbol("_t")
         rename = dict(zip(model.coordinates, q)) | dict(zip(model.speeds, u)) | {model.t: t} | values
         self._groups: dict[str, _Group] = {}
+        c_functions = []
 
         def group(name, mats, with_u):
             """``mats``: (expression, kind) with kind 'matrix', 'vector' (a column) or 'scalar'."""
@@ -142,7 +178,10 @@ class NumericModel:
                 outputs.append((e, shape))
             self._check_free(name, outputs, set(q) | set(u) | {t})
             args = {"q": q, "u": u, "t": [t]} if with_u else {"q": q, "t": [t]}
-            self._groups[name] = _Group.build(name, *_generate(name, outputs, args))
+            reduced = _cse(outputs)
+            self._groups[name] = _Group.build(name, *_python_sources(name, reduced, args), reduced.ops)
+            if name in NATIVE_GROUPS:
+                c_functions.append(c_function(name, reduced, args))
 
         mat, vec = "matrix", "vector"
         pts = sp.Matrix.hstack(*model.points.values()).T if model.points else sp.zeros(0, 3)
@@ -155,11 +194,14 @@ class NumericModel:
         group("points", [(pts, mat)], False)
         if model.ee_partials is not None:
             group("ee_partials", [(model.ee_partials, mat)], False)
+        self.c_source = c_source(self, c_functions)
+        self._native = None
 
     def __getstate__(self):
         """Pickled as data: the generated sources, not the functions (see :mod:`loopdyn.io.cache`)."""
         state = dict(self.__dict__)
         state["_groups"] = {k: (g.source, g.scalar_source, g.ops) for k, g in self._groups.items()}
+        state["_native"] = None                       # a loaded library is rebuilt from c_source
         return state
 
     def __setstate__(self, state):

@@ -1,0 +1,445 @@
+/* loopdyn native runtime: coordinate partitioning, eq. (20), eq. (19) and DOP853.
+ *
+ * Appended to the generated groups (ld_position, ld_velocity, ld_bias, ld_dynamics) and the
+ * DOP853 tables (DOP_A, DOP_B, DOP_C, DOP_E3, DOP_E5, taken from SciPy when the source is
+ * generated, so this integrator and the reference path step alike).  All matrices are
+ * row-major; index arrays name the independent ("ind") and dependent ("dep") columns.
+ * Every function returns 0 on success and a positive code otherwise (see LD_* below).
+ */
+#define LD_P (LD_N - LD_M)          /* independent speeds */
+#define LD_NQ (LD_N - LD_MH)        /* independent coordinates */
+#define SZ(x) ((x) > 0 ? (x) : 1)   /* C has no zero-length arrays */
+
+enum { LD_OK = 0, LD_FAILED = 1, LD_CONDITION = 2, LD_FULL = 3, LD_SINGULAR = 4, LD_NEWTON = 5 };
+
+/* LU with partial pivoting in place (LAPACK's row swaps over whole rows). */
+static int lu(int n, double *a, int *piv)
+{
+    for (int k = 0; k < n; k++) {
+        int p = k;
+        double big = fabs(a[k * n + k]);
+        for (int i = k + 1; i < n; i++)
+            if (fabs(a[i * n + k]) > big) { big = fabs(a[i * n + k]); p = i; }
+        piv[k] = p;
+        if (!(big > 0.0) || !isfinite(big)) return LD_SINGULAR;
+        if (p != k)
+            for (int j = 0; j < n; j++) { double s = a[k * n + j]; a[k * n + j] = a[p * n + j]; a[p * n + j] = s; }
+        const double inv = 1.0 / a[k * n + k];
+        for (int i = k + 1; i < n; i++) {
+            const double l = a[i * n + k] * inv;
+            a[i * n + k] = l;
+            if (l != 0.0)
+                for (int j = k + 1; j < n; j++) a[i * n + j] -= l * a[k * n + j];
+        }
+    }
+    return LD_OK;
+}
+
+/* Solve with the factors of lu() for nrhs right-hand sides stored row-major in b (n x nrhs). */
+static void lu_solve(int n, const double *a, const int *piv, double *b, int nrhs)
+{
+    for (int k = 0; k < n; k++)
+        if (piv[k] != k)
+            for (int j = 0; j < nrhs; j++) { double s = b[k * nrhs + j]; b[k * nrhs + j] = b[piv[k] * nrhs + j]; b[piv[k] * nrhs + j] = s; }
+    for (int i = 1; i < n; i++)
+        for (int k = 0; k < i; k++)
+            if (a[i * n + k] != 0.0)
+                for (int j = 0; j < nrhs; j++) b[i * nrhs + j] -= a[i * n + k] * b[k * nrhs + j];
+    for (int i = n - 1; i >= 0; i--) {
+        for (int k = i + 1; k < n; k++)
+            if (a[i * n + k] != 0.0)
+                for (int j = 0; j < nrhs; j++) b[i * nrhs + j] -= a[i * n + k] * b[k * nrhs + j];
+        for (int j = 0; j < nrhs; j++) b[i * nrhs + j] /= a[i * n + i];
+    }
+}
+
+static double max_abs(int n, const double *x)
+{
+    double big = 0.0;
+    for (int i = 0; i < n; i++) big = fabs(x[i]) > big ? fabs(x[i]) : big;
+    return big;
+}
+
+/* X = Ĵ⁻¹ [-A_ind | -w] for a rows x LD_N matrix A (J or ∂f/∂q) split by ind/dep: the
+ * dependent rows of B and d in eq. (12).  X is rows x (nind + 1); w may be NULL.
+ * *growth = max |X[:, :nind]|, which grows like 1/σ_min(Ĵ): the cheap conditioning proxy. */
+static int eliminate(int rows, const double *A, const double *w, const int *ind, const int *dep,
+                     double *X, double *growth)
+{
+    const int nind = LD_N - rows, cols = nind + 1;
+    double Jh[SZ(LD_M * LD_M)];
+    int piv[SZ(LD_M)];
+    for (int i = 0; i < rows; i++) {
+        for (int j = 0; j < rows; j++) Jh[i * rows + j] = A[i * LD_N + dep[j]];
+        for (int j = 0; j < nind; j++) X[i * cols + j] = -A[i * LD_N + ind[j]];
+        X[i * cols + nind] = w ? -w[i] : 0.0;
+    }
+    if (lu(rows, Jh, piv)) return LD_SINGULAR;
+    lu_solve(rows, Jh, piv, X, cols);
+    if (growth) {
+        double big = 0.0;
+        for (int i = 0; i < rows; i++) for (int j = 0; j < nind; j++) big = fabs(X[i * cols + j]) > big ? fabs(X[i * cols + j]) : big;
+        *growth = big;
+    }
+    return isfinite(max_abs(rows * cols, X)) ? LD_OK : LD_SINGULAR;
+}
+
+/* B (LD_N x LD_P) and d (LD_N) of eq. (12) from X of eliminate(). */
+static void spread(const double *X, const int *ind, const int *dep, double *B, double *d)
+{
+    memset(B, 0, sizeof(double) * SZ(LD_N * LD_P));
+    for (int j = 0; j < LD_P; j++) B[ind[j] * LD_P + j] = 1.0;
+    for (int i = 0; i < LD_M; i++) {
+        for (int j = 0; j < LD_P; j++) B[dep[i] * LD_P + j] = X[i * (LD_P + 1) + j];
+        if (d) d[dep[i]] = X[i * (LD_P + 1) + LD_P];
+    }
+}
+
+/* u̇ from the stacked system [BᵀM; J] u̇ = [Bᵀ(Qτ - h); -(J̇u + ẇ)] (eq. 20), and q̇ = V u + wk. */
+static int accelerations(const double *q, const double *u, double t, const double *tau,
+                         const int *ind_u, const int *dep_u, double *qd, double *ud, double *growth)
+{
+    double M[LD_N * LD_N], h[LD_N], Q[SZ(LD_N * LD_K)], J[SZ(LD_M * LD_N)], bias[SZ(LD_M)], V[LD_N * LD_N], wk[LD_N];
+    double X[SZ(LD_M * (LD_P + 1))], B[SZ(LD_N * LD_P)], A[LD_N * LD_N], f[LD_N];
+    int piv[LD_N];
+    ld_dynamics(q, u, t, M, h, Q, J, bias, V, wk);
+    if (LD_M && eliminate(LD_M, J, NULL, ind_u, dep_u, X, growth)) return LD_SINGULAR;
+    spread(X, ind_u, dep_u, B, NULL);
+    for (int i = 0; i < LD_N; i++) {
+        f[i] = -h[i];
+        for (int j = 0; j < LD_K; j++) f[i] += Q[i * SZ(LD_K) + j] * tau[j];
+    }
+    for (int r = 0; r < LD_P; r++) {
+        double s = 0.0;
+        for (int c = 0; c < LD_N; c++) A[r * LD_N + c] = 0.0;
+        for (int i = 0; i < LD_N; i++) {
+            const double b = B[i * LD_P + r];
+            if (b == 0.0) continue;
+            s += b * f[i];
+            for (int c = 0; c < LD_N; c++) A[r * LD_N + c] += b * M[i * LD_N + c];
+        }
+        ud[r] = s;
+    }
+    for (int i = 0; i < LD_M; i++) {
+        for (int c = 0; c < LD_N; c++) A[(LD_P + i) * LD_N + c] = J[i * LD_N + c];
+        ud[LD_P + i] = -bias[i];
+    }
+    if (lu(LD_N, A, piv)) return LD_SINGULAR;
+    lu_solve(LD_N, A, piv, ud, 1);
+    for (int i = 0; i < LD_N; i++) {
+        double s = wk[i];
+        for (int j = 0; j < LD_N; j++) s += V[i * LD_N + j] * u[j];
+        qd[i] = s;
+    }
+    return isfinite(max_abs(LD_N, ud)) ? LD_OK : LD_SINGULAR;
+}
+
+/* --- one state: the right-hand side of eq. (20) for full (q, u) -------------------------------- */
+int ld_forward_dynamics(const double *q, const double *u, double t, const double *tau, const int *ind_u,
+                        const int *dep_u, double *qd, double *ud)
+{
+    return accelerations(q, u, t, tau, ind_u, dep_u, qd, ud, NULL);
+}
+
+/* --- inverse dynamics over N samples: Bᵀ Q τ = Bᵀ (M u̇ + h), eq. (19) ----------------------------- */
+int ld_inverse_dynamics(int N, const double *t, const double *q, const double *u, const double *ud,
+                        const int *ind_u, const int *dep_u, double cond_limit, double *tau, double *cond, int *bad)
+{
+    double M[LD_N * LD_N], h[LD_N], Q[SZ(LD_N * LD_K)], J[SZ(LD_M * LD_N)], bias[SZ(LD_M)], V[LD_N * LD_N], wk[LD_N];
+    double X[SZ(LD_M * (LD_P + 1))], B[SZ(LD_N * LD_P)], A[SZ(LD_P * LD_P)], Ainv[SZ(LD_P * LD_P)], r[LD_N];
+    int piv[SZ(LD_P)];
+    if (LD_K != LD_P) return LD_FAILED;
+    for (int s = 0; s < N; s++) {
+        const double *qs = q + s * LD_N, *us = u + s * LD_N, *uds = ud + s * LD_N;
+        double growth = 0.0;
+        *bad = s;
+        ld_dynamics(qs, us, t[s], M, h, Q, J, bias, V, wk);
+        if (LD_M && eliminate(LD_M, J, NULL, ind_u, dep_u, X, &growth)) return LD_SINGULAR;
+        if (!(growth < cond_limit)) return LD_CONDITION;
+        spread(X, ind_u, dep_u, B, NULL);
+        for (int i = 0; i < LD_N; i++) {
+            double v = h[i];
+            for (int j = 0; j < LD_N; j++) v += M[i * LD_N + j] * uds[j];
+            r[i] = v;
+        }
+        for (int a = 0; a < LD_P; a++) {
+            double v = 0.0;
+            for (int j = 0; j < LD_P; j++) A[a * LD_P + j] = 0.0;
+            for (int i = 0; i < LD_N; i++) {
+                const double b = B[i * LD_P + a];
+                if (b == 0.0) continue;
+                v += b * r[i];
+                for (int j = 0; j < LD_P; j++) A[a * LD_P + j] += b * Q[i * SZ(LD_K) + j];
+            }
+            tau[s * SZ(LD_K) + a] = v;
+        }
+        /* 1-norm condition number of BᵀQ from its explicit inverse (p is small) */
+        double norm_a = 0.0, norm_inv = 0.0;
+        for (int j = 0; j < LD_P; j++) {
+            double c = 0.0;
+            for (int i = 0; i < LD_P; i++) c += fabs(A[i * LD_P + j]);
+            norm_a = c > norm_a ? c : norm_a;
+        }
+        if (lu(LD_P, A, piv)) { cond[s] = INFINITY; return LD_CONDITION; }
+        lu_solve(LD_P, A, piv, tau + s * SZ(LD_K), 1);
+        for (int i = 0; i < LD_P * LD_P; i++) Ainv[i] = (i % (LD_P + 1)) == 0 ? 1.0 : 0.0;
+        lu_solve(LD_P, A, piv, Ainv, LD_P);
+        for (int j = 0; j < LD_P; j++) {
+            double c = 0.0;
+            for (int i = 0; i < LD_P; i++) c += fabs(Ainv[i * LD_P + j]);
+            norm_inv = c > norm_inv ? c : norm_inv;
+        }
+        cond[s] = norm_a * norm_inv;
+        if (!(cond[s] < cond_limit)) return LD_CONDITION;
+    }
+    *bad = -1;
+    return LD_OK;
+}
+
+/* --- position level: Newton on the dependent coordinates -------------------------------------- */
+static int newton(double *q, double t, const int *dep_q, double tol, int max_iter, double *res)
+{
+    double f[SZ(LD_MH)], Phi[SZ(LD_MH * LD_N)], A[SZ(LD_MH * LD_MH)];
+    int piv[SZ(LD_MH)];
+    for (int it = 0; it <= max_iter; it++) {
+        ld_position(q, t, f, Phi);
+        double r = 0.0;
+        for (int i = 0; i < LD_MH; i++) r += f[i] * f[i];
+        *res = sqrt(r);
+        if (!isfinite(*res)) return LD_NEWTON;
+        if (*res <= tol || it == max_iter) break;
+        for (int i = 0; i < LD_MH; i++)
+            for (int j = 0; j < LD_MH; j++) A[i * LD_MH + j] = Phi[i * LD_N + dep_q[j]];
+        if (lu(LD_MH, A, piv)) return LD_NEWTON;
+        lu_solve(LD_MH, A, piv, f, 1);
+        for (int j = 0; j < LD_MH; j++) q[dep_q[j]] -= f[j];
+    }
+    return *res <= 100.0 * tol ? LD_OK : LD_NEWTON;
+}
+
+/* --- inverse kinematics by continuation, then speeds and accelerations (eq. 12 and its rate) ---- */
+int ld_inverse_kinematics(int N, const double *t, const double *qi, const double *ui, const double *udi,
+                          const int *ind, const int *dep, double tol, double cond_limit,
+                          double *q, double *u, double *ud, double *res, int *bad)
+{
+    double J[SZ(LD_M * LD_N)], w[SZ(LD_M)], V[LD_N * LD_N], wk[LD_N], bias[SZ(LD_M)];
+    double X[SZ(LD_M * (LD_P + 1))], Jh[SZ(LD_M * LD_M)], rhs[SZ(LD_M)];
+    int piv[SZ(LD_M)];
+    for (int s = 0; s < N; s++) {
+        double *qs = q + s * LD_N, *us = u + s * LD_N, *uds = ud + s * LD_N, growth = 0.0;
+        *bad = s;
+        if (s) {        /* a second-order Taylor step from the previous sample keeps the branch */
+            const double dt = t[s] - t[s - 1];
+            for (int i = 0; i < LD_N; i++) qs[i] = qs[i - LD_N] + dt * us[i - LD_N] + 0.5 * dt * dt * uds[i - LD_N];
+        }
+        for (int j = 0; j < LD_P; j++) qs[ind[j]] = qi[s * LD_P + j];
+        res[s] = 0.0;
+        if (LD_MH && newton(qs, t[s], dep, tol, 50, res + s)) return LD_NEWTON;
+        ld_velocity(qs, t[s], J, w, V, wk);
+        if (LD_M && eliminate(LD_M, J, w, ind, dep, X, &growth)) return LD_SINGULAR;
+        if (!(growth < cond_limit)) return LD_CONDITION;
+        for (int j = 0; j < LD_P; j++) { us[ind[j]] = ui[s * LD_P + j]; uds[ind[j]] = udi[s * LD_P + j]; }
+        for (int i = 0; i < LD_M; i++) {
+            double v = X[i * (LD_P + 1) + LD_P];
+            for (int j = 0; j < LD_P; j++) v += X[i * (LD_P + 1) + j] * ui[s * LD_P + j];
+            us[dep[i]] = v;
+        }
+        if (!LD_M) continue;
+        ld_bias(qs, us, t[s], bias);
+        for (int i = 0; i < LD_M; i++) {
+            double v = -bias[i];
+            for (int j = 0; j < LD_P; j++) v -= J[i * LD_N + ind[j]] * udi[s * LD_P + j];
+            rhs[i] = v;
+            for (int j = 0; j < LD_M; j++) Jh[i * LD_M + j] = J[i * LD_N + dep[j]];
+        }
+        if (lu(LD_M, Jh, piv)) return LD_SINGULAR;
+        lu_solve(LD_M, Jh, piv, rhs, 1);
+        for (int i = 0; i < LD_M; i++) uds[dep[i]] = rhs[i];
+    }
+    *bad = -1;
+    return LD_OK;
+}
+
+/* --- direct dynamics: DOP853 on y = [q_ind, u_ind] of one partition ----------------------------- */
+typedef struct {
+    /* partition */
+    int ind_q[SZ(LD_NQ)], dep_q[SZ(LD_MH)], ind_u[SZ(LD_P)], dep_u[SZ(LD_M)];
+    double tau[SZ(LD_K)], tol;
+    /* Newton's reference: the last accepted state and its q̇ */
+    double t_ref, q_ref[LD_N], qd_ref[LD_N];
+    /* the last evaluation, reused when its state is accepted (the FSAL stage) */
+    double q[LD_N], u[LD_N], qd[LD_N], growth;
+    long nfev;
+} ld_rhs_t;
+
+/* Full q, u from y (Newton, then eq. 12) and dy/dt; LD_NEWTON / LD_SINGULAR off the reachable set. */
+static int rhs(ld_rhs_t *c, double t, const double *y, double *dy)
+{
+    double J[SZ(LD_M * LD_N)], w[SZ(LD_M)], V[LD_N * LD_N], wk[LD_N], X[SZ(LD_M * (LD_P + 1))];
+    double B[SZ(LD_N * LD_P)], d[LD_N], ud[LD_N], res, g = 0.0;
+    c->nfev++;
+    for (int i = 0; i < LD_N; i++) c->q[i] = c->q_ref[i] + (t - c->t_ref) * c->qd_ref[i];
+    for (int j = 0; j < LD_NQ; j++) c->q[c->ind_q[j]] = y[j];
+    if (LD_MH && newton(c->q, t, c->dep_q, c->tol, 20, &res)) return LD_NEWTON;
+    memset(d, 0, sizeof d);
+    if (LD_M) {
+        ld_velocity(c->q, t, J, w, V, wk);
+        if (eliminate(LD_M, J, w, c->ind_u, c->dep_u, X, &g)) return LD_SINGULAR;
+    }
+    spread(X, c->ind_u, c->dep_u, B, d);
+    for (int i = 0; i < LD_N; i++) {
+        double v = d[i];
+        for (int j = 0; j < LD_P; j++) v += B[i * LD_P + j] * y[LD_NQ + j];
+        c->u[i] = v;
+    }
+    if (accelerations(c->q, c->u, t, c->tau, c->ind_u, c->dep_u, c->qd, ud, NULL)) return LD_SINGULAR;
+    c->growth = g;
+    for (int j = 0; j < LD_NQ; j++) dy[j] = c->qd[c->ind_q[j]];
+    for (int j = 0; j < LD_P; j++) dy[LD_NQ + j] = ud[c->ind_u[j]];
+    return LD_OK;
+}
+
+/* Growth of the coordinate partition (∂f/∂q split by ind_q/dep_q) at c->q. */
+static double coordinate_growth(ld_rhs_t *c, double t)
+{
+    double f[SZ(LD_MH)], Phi[SZ(LD_MH * LD_N)], X[SZ(LD_MH * (LD_NQ + 1))], g = INFINITY;
+    if (!LD_MH) return 0.0;
+    ld_position(c->q, t, f, Phi);
+    return eliminate(LD_MH, Phi, NULL, c->ind_q, c->dep_q, X, &g) ? INFINITY : g;
+}
+
+#define NY (LD_NQ + LD_P)
+#define STAGES 12
+
+typedef struct {
+    double t, t_end, h_abs, rtol, atol, max_step, limit;
+    double y[SZ(NY)], f[SZ(NY)];   /* state and its derivative at t (f valid when have_f) */
+    int have_f;
+    const double *t_eval;            /* output times (NULL: every accepted step) */
+    int n_eval, i_eval;
+    double *t_out, *q_out, *u_out;   /* output buffers of cap samples */
+    int cap, n_out;
+    double growth;                   /* the proxy at the last accepted step */
+} ld_sim_t;
+
+static double rms(int n, const double *x, const double *scale)
+{
+    double s = 0.0;
+    for (int i = 0; i < n; i++) s += (x[i] / scale[i]) * (x[i] / scale[i]);
+    return n ? sqrt(s / n) : 0.0;
+}
+
+/* SciPy's select_initial_step for order 7. */
+static int initial_step(ld_rhs_t *c, ld_sim_t *s, double t_stop)
+{
+    double scale[SZ(NY)], y1[SZ(NY)], f1[SZ(NY)], diff[SZ(NY)];
+    const double span = fabs(t_stop - s->t);
+    for (int i = 0; i < NY; i++) scale[i] = s->atol + fabs(s->y[i]) * s->rtol;
+    const double d0 = rms(NY, s->y, scale), d1 = rms(NY, s->f, scale);
+    double h0 = (d0 < 1e-5 || d1 < 1e-5) ? 1e-6 : 0.01 * d0 / d1;
+    h0 = h0 < span ? h0 : span;
+    for (int i = 0; i < NY; i++) y1[i] = s->y[i] + h0 * s->f[i];
+    if (rhs(c, s->t + h0, y1, f1)) { s->h_abs = h0 * 1e-3; return LD_OK; }
+    for (int i = 0; i < NY; i++) diff[i] = f1[i] - s->f[i];
+    const double d2 = rms(NY, diff, scale) / h0, dm = d1 > d2 ? d1 : d2;
+    double h1 = (d1 <= 1e-15 && d2 <= 1e-15) ? fmax(1e-6, h0 * 1e-3) : pow(0.01 / dm, 1.0 / 8.0);
+    double h = fmin(100 * h0, h1);
+    h = fmin(h, span);
+    s->h_abs = fmin(h, s->max_step);
+    return LD_OK;
+}
+
+static void record(ld_rhs_t *c, ld_sim_t *s, double t)
+{
+    s->t_out[s->n_out] = t;
+    memcpy(s->q_out + s->n_out * LD_N, c->q, sizeof(double) * LD_N);
+    memcpy(s->u_out + s->n_out * LD_N, c->u, sizeof(double) * LD_N);
+    s->n_out++;
+}
+
+/* Step from s->t towards s->t_end.  Returns LD_OK at the end, LD_CONDITION when the proxy of an
+ * accepted state exceeds s->limit, LD_FULL when the output buffer is full, LD_FAILED when the
+ * step size underflows, LD_SINGULAR/LD_NEWTON when an accepted state cannot be completed.
+ * The state is always an accepted one on return, so the caller may restart from it. */
+int ld_simulate(ld_rhs_t *c, ld_sim_t *s)
+{
+    double K[STAGES + 1][SZ(NY)], yt[SZ(NY)], yn[SZ(NY)], scale[SZ(NY)];
+    if (!s->have_f) {
+        if (rhs(c, s->t, s->y, s->f)) return LD_SINGULAR;
+        s->have_f = 1;
+        if (s->h_abs <= 0.0) initial_step(c, s, s->t_end);
+    }
+    while (s->t < s->t_end) {
+        if (s->n_out >= s->cap) return LD_FULL;
+        const double t_stop = (s->t_eval && s->i_eval < s->n_eval) ? fmin(s->t_eval[s->i_eval], s->t_end) : s->t_end;
+        const double min_step = 10.0 * fabs(nextafter(s->t, INFINITY) - s->t);
+        double h_abs = fmin(s->h_abs, s->max_step), err = 0.0;
+        h_abs = h_abs < min_step ? min_step : h_abs;
+        int rejected = 0;
+        for (;;) {
+            if (h_abs < min_step) return LD_FAILED;
+            double t_new = s->t + h_abs;
+            if (t_new > t_stop) t_new = t_stop;
+            const double h = t_new - s->t;
+            int bad = 0;
+            memcpy(K[0], s->f, sizeof(double) * NY);
+            for (int st = 1; st < STAGES && !bad; st++) {
+                for (int i = 0; i < NY; i++) {
+                    double v = 0.0;
+                    for (int r = 0; r < st; r++) v += K[r][i] * DOP_A[st * STAGES + r];
+                    yt[i] = s->y[i] + h * v;
+                }
+                bad = rhs(c, s->t + DOP_C[st] * h, yt, K[st]);
+            }
+            if (!bad) {
+                for (int i = 0; i < NY; i++) {
+                    double v = 0.0;
+                    for (int r = 0; r < STAGES; r++) v += K[r][i] * DOP_B[r];
+                    yn[i] = s->y[i] + h * v;
+                }
+                bad = rhs(c, t_new, yn, K[STAGES]);
+            }
+            if (!bad) {     /* DOP853's error estimate, blending its 5th- and 3rd-order embedded pairs */
+                double e5 = 0.0, e3 = 0.0;
+                for (int i = 0; i < NY; i++) {
+                    scale[i] = s->atol + fmax(fabs(s->y[i]), fabs(yn[i])) * s->rtol;
+                    double a5 = 0.0, a3 = 0.0;
+                    for (int r = 0; r <= STAGES; r++) { a5 += K[r][i] * DOP_E5[r]; a3 += K[r][i] * DOP_E3[r]; }
+                    e5 += (a5 / scale[i]) * (a5 / scale[i]);
+                    e3 += (a3 / scale[i]) * (a3 / scale[i]);
+                }
+                err = (e5 == 0.0 && e3 == 0.0) ? 0.0 : fabs(h) * e5 / sqrt((e5 + 0.01 * e3) * NY);
+            }
+            if (!bad && err < 1.0) {
+                double factor = err == 0.0 ? 10.0 : fmin(10.0, 0.9 * pow(err, -1.0 / 8.0));
+                if (rejected) factor = fmin(1.0, factor);
+                s->h_abs = h_abs * factor;
+                s->t = t_new;
+                break;
+            }
+            h_abs *= (bad || !isfinite(err)) ? 0.2 : fmax(0.2, 0.9 * pow(err, -1.0 / 8.0));
+            rejected = 1;
+        }
+        /* accepted: the last evaluation is the new state (FSAL), and Newton's new reference */
+        memcpy(s->y, yn, sizeof(double) * NY);
+        memcpy(s->f, K[STAGES], sizeof(double) * NY);
+        c->t_ref = s->t;
+        memcpy(c->q_ref, c->q, sizeof c->q);
+        memcpy(c->qd_ref, c->qd, sizeof c->qd);
+        if (!s->t_eval) record(c, s, s->t);
+        else if (s->i_eval < s->n_eval && s->t >= s->t_eval[s->i_eval]) { record(c, s, s->t); s->i_eval++; }
+        if (s->t < s->t_end) {
+            const double gq = coordinate_growth(c, s->t);
+            s->growth = gq > c->growth ? gq : c->growth;
+            if (s->growth > s->limit) return LD_CONDITION;
+        }
+    }
+    return LD_OK;
+}
+
+int ld_sizes(int *out)
+{
+    out[0] = LD_N; out[1] = LD_M; out[2] = LD_MH; out[3] = LD_K;
+    out[4] = (int)sizeof(ld_rhs_t); out[5] = (int)sizeof(ld_sim_t);
+    return 0;
+}
