@@ -81,7 +81,7 @@ class Library:
         n, m, mh, k = model.n, model.m, model.m_h, model.k
         self.n, self.m, self.m_h, self.k, self.p, self.nq = n, m, mh, k, n - m, n - mh
         vp, dbl, i32 = ctypes.c_void_p, ctypes.c_double, ctypes.c_int
-        lib.ld_forward_dynamics.argtypes = [vp, vp, dbl, vp, vp, vp, vp, vp]
+        lib.ld_forward_dynamics.argtypes = [i32, vp, vp, vp, vp, vp, vp, vp, vp, vp]
         lib.ld_inverse_dynamics.argtypes = [i32, vp, vp, vp, vp, vp, vp, dbl, vp, vp, vp]
         lib.ld_inverse_kinematics.argtypes = [i32, vp, vp, vp, vp, vp, vp, dbl, dbl, vp, vp, vp, vp, vp]
         lib.ld_simulate.argtypes = [vp, vp]
@@ -108,14 +108,16 @@ class Library:
     def indices(idx) -> np.ndarray:
         return np.ascontiguousarray(idx, dtype=np.int32).reshape(-1) if len(idx) else np.zeros(1, np.int32)
 
-    def forward_dynamics(self, q, u, t, tau, ind_u, dep_u):
-        """``(q̇, u̇)`` (n,) each at one consistent state, or None where ``[BᵀM; J]`` is singular."""
-        q, u = (np.ascontiguousarray(x, dtype=float) for x in (q, u))
-        tau = self._tau0 if tau is None or not self.k else np.ascontiguousarray(tau, dtype=float)
-        qd, ud = np.empty(self.n), np.empty(self.n)
+    def forward_dynamics(self, t, q, u, tau, ind_u, dep_u):
+        """``(code, q̇, u̇ (N, n), first bad sample)`` at N consistent states under ``τ`` (N, k): eq. (20)."""
+        N = len(t)
+        t, q, u = (np.ascontiguousarray(x, dtype=float) for x in (t, q, u))
+        tau = np.ascontiguousarray(np.broadcast_to(tau, (N, self.k)) if self.k else np.zeros((N, 1)), dtype=float)
+        qd, ud, bad = np.empty((N, self.n)), np.empty((N, self.n)), np.zeros(1, np.int32)
         ind, dep = self.indices(ind_u), self.indices(dep_u)        # named: a temporary would be freed
-        code = self.lib.ld_forward_dynamics(ptr(q), ptr(u), float(t), ptr(tau), ptr(ind), ptr(dep), ptr(qd), ptr(ud))
-        return None if code else (qd, ud)
+        code = self.lib.ld_forward_dynamics(N, ptr(t), ptr(q), ptr(u), ptr(tau), ptr(ind), ptr(dep),
+                                            ptr(qd), ptr(ud), ptr(bad))
+        return CODES[code], qd, ud, int(bad[0])
 
     def inverse_dynamics(self, t, q, u, ud, ind_u, dep_u, cond_limit):
         """``(code, τ (N, k), cond (N,), first bad sample)`` over N samples (eq. 19)."""

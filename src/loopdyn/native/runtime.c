@@ -134,11 +134,18 @@ static int accelerations(const double *q, const double *u, double t, const doubl
     return isfinite(max_abs(LD_N, ud)) ? LD_OK : LD_SINGULAR;
 }
 
-/* --- one state: the right-hand side of eq. (20) for full (q, u) -------------------------------- */
-int ld_forward_dynamics(const double *q, const double *u, double t, const double *tau, const int *ind_u,
-                        const int *dep_u, double *qd, double *ud)
+/* --- the right-hand side of eq. (20) for full (q, u), over N states (q̇, u̇ each N x LD_N) -------- */
+int ld_forward_dynamics(int N, const double *t, const double *q, const double *u, const double *tau,
+                        const int *ind_u, const int *dep_u, double *qd, double *ud, int *bad)
 {
-    return accelerations(q, u, t, tau, ind_u, dep_u, qd, ud, NULL);
+    for (int s = 0; s < N; s++) {
+        *bad = s;
+        if (accelerations(q + s * LD_N, u + s * LD_N, t[s], tau + s * LD_K, ind_u, dep_u, qd + s * LD_N,
+                          ud + s * LD_N, NULL))
+            return LD_SINGULAR;
+    }
+    *bad = -1;
+    return LD_OK;
 }
 
 /* --- inverse dynamics over N samples: Bᵀ Q τ = Bᵀ (M u̇ + h), eq. (19) ----------------------------- */
@@ -382,6 +389,7 @@ int ld_simulate(ld_rhs_t *c, ld_sim_t *s)
             if (t_new > t_stop) t_new = t_stop;
             const double h = t_new - s->t;
             int bad = 0;
+            h_abs = fabs(h);            /* as SciPy: the factor applies to the step taken */
             memcpy(K[0], s->f, sizeof(double) * NY);
             for (int st = 1; st < STAGES && !bad; st++) {
                 for (int i = 0; i < NY; i++) {

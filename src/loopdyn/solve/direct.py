@@ -8,24 +8,32 @@ of drifting.  The accelerations solve the stacked system of eq. (20),
     [Bᵀ M]       [Bᵀ (Q τ - h)]
     [  J  ] u̇ =  [  -(J̇u + ẇ)  ].
 
-The integrator is one of SciPy's ``solve_ivp`` methods (``DOP853`` by default) stepped one
-step at a time, which lets the run change partition when ``Ĵ`` grows ill-conditioned,
-report progress, and stop cleanly at a singular configuration keeping every sample
-computed before it.
+Two paths take the same steps.  The reference path steps one of SciPy's ``solve_ivp``
+methods (``DOP853`` by default) one step at a time from Python, which lets the run change
+partition when ``Ĵ`` grows ill-conditioned, report progress, and stop cleanly at a singular
+configuration keeping every sample computed before it.  The native path (default where a C
+compiler is present, the inputs are constant and the method is DOP853) runs the same DOP853,
+Newton and eq. (20) in compiled code and returns to Python only to re-choose a partition
+(when the growth ``max |Ĵ⁻¹ J_I|`` of either partition passes the limit), to empty its
+output buffer, and at the end.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 
+import ctypes
+
 import numpy as np
 from scipy.integrate import BDF, DOP853, LSODA, RK23, RK45, Radau
 
 from ..errors import LoopdynError, SingularConfigurationError
+from ..native.library import native
 from .assembly import assemble, newton
 from .partition import (best_dependent, choose_independent, complement, conditioning, partition,
                         resolve_indices)
 
 
+_D = ctypes.POINTER(ctypes.c_double)
 _METHODS = {"DOP853": DOP853, "RK45": RK45, "RK23": RK23, "Radau": Radau, "BDF": BDF, "LSODA": LSODA}
 
 
@@ -205,7 +213,7 @@ def _segment(model, rhs, solver, t1, limit, rec, report):
 
 
 def simulate(model, t_span, q0, u0=None, tau=None, t_eval=None, method="DOP853", rtol=1e-10, atol=1e-12,
-             independent=None, cond_limit=20.0, max_step=np.inf, progress=None) -> SimulationResult:
+             independent=None, cond_limit=20.0, max_step=np.inf, progress=None, backend="auto") -> SimulationResult:
     """Integrate the direct dynamics from ``t_span[0]`` to ``t_span[1]`` [s].
 
     q0: (n,) initial coordinates; the independent ones are kept and the others assembled.
@@ -213,14 +221,16 @@ def simulate(model, t_span, q0, u0=None, tau=None, t_eval=None, method="DOP853",
     tau: inputs: None (zero), a constant (k,), or a callable ``tau(t, q, u) -> (k,)``.
     t_eval: output times (default: every accepted step).
     independent: names of the independent coordinates to start with (default: best conditioned).
-    cond_limit: the partition is re-chosen when ``σ_max(J)/σ_min(Ĵ)`` (of the coordinate or the
-    speed partition) exceeds this (or four times its value at the start of the segment,
-    whichever is larger) and another partition is at least twice better; at a singular
-    position none is, and the run steps across on the partition it has.  It stops as
-    singular when no partition is better than 1e8 at a restart.
+    cond_limit: the partition is re-chosen when its conditioning exceeds this (or four times its
+    value at the start of the segment, whichever is larger) and another partition is at least
+    twice better; at a singular position none is, and the run steps across on the partition
+    it has.  It stops as singular when no partition is better than 1e8 at a restart.
     progress: optional callable receiving a line at every tenth of the interval.
+    backend: 'native' (compiled DOP853; constant inputs only), 'python' (SciPy's solver
+    classes, the reference) or 'auto' (native where it applies and a compiler is present).
     """
     t0, t1 = map(float, t_span)
+    lib = _backend(model, backend, tau, method)
     fun_tau = _input_function(tau, model.k)
     q = np.asarray(q0, dtype=float)
     ind_q, ind_u, kappa = _choose(model, q, t0, independent)
@@ -233,27 +243,76 @@ def simulate(model, t_span, q0, u0=None, tau=None, t_eval=None, method="DOP853",
     if rec.t_eval is None or (rec.t_eval.size and rec.t_eval[0] <= t0):
         rec.add(t0, q.copy(), u.copy())
         rec.next += rec.t_eval is not None
-    marks = iter(np.linspace(t0, t1, 11)[1:])
-    mark = [next(marks)]
+    marks = list(np.linspace(t0, t1, 11)[1:]) if progress else [t1]
+    report = _Progress(progress, marks, t1)
+    run = _run_native if lib else _run_python
+    status, message, nfev, partitions = run(lib, model, (t0, t1), q, u, (ind_q, ind_u, kappa), fun_tau, rec,
+                                            dict(method=method, rtol=rtol, atol=atol, max_step=max_step,
+                                                 cond_limit=cond_limit), report)
+    t_arr = np.array(rec.t)
+    q_arr, u_arr = (np.array(x).reshape(-1, model.n) for x in (rec.q, rec.u))
+    tau_arr = np.array([fun_tau(*row) for row in zip(t_arr, q_arr, u_arr)]).reshape(len(t_arr), model.k)
+    res = float(np.abs(model.position(q_arr, t_arr)[0]).max()) if model.m_h and len(t_arr) else 0.0
+    return SimulationResult(t_arr, q_arr, u_arr, tau_arr, tuple(model.coordinate_names), tuple(model.input_names),
+                            status, message, nfev, tuple(partitions), res)
 
-    def report(t):
-        while progress and t >= mark[0]:
-            progress(f"direct dynamics: t = {t:.3g} s of {t1:.3g} s")
-            mark[0] = next(marks, np.inf)
 
-    t, nfev, partitions = t0, 0, []
+def _backend(model, backend, tau, method):
+    """The native library when the run can use it, else None."""
+    if backend not in ("auto", "native", "python"):
+        raise ValueError(f"backend must be 'auto', 'native' or 'python', got {backend!r}")
+    if backend == "python":
+        return None
+    applies = method == "DOP853" and not callable(tau)
+    lib = native(model) if applies else None
+    if backend == "native" and lib is None:
+        why = ("it integrates DOP853 with constant inputs only" if not applies
+               else "no C compiler was found (or LOOPDYN_NATIVE=0)")
+        raise LoopdynError(f"backend='native' is not available: {why}")
+    return lib
+
+
+class _Progress:
+    """Reports a line at each mark passed; ``stop`` is where the native loop pauses next."""
+
+    def __init__(self, progress, marks, t1):
+        self.progress, self.marks, self.t1 = progress, marks, t1
+
+    @property
+    def stop(self) -> float:
+        return self.marks[0] if self.marks else self.t1
+
+    def __call__(self, t):
+        while self.marks and t >= self.marks[0]:
+            self.marks.pop(0)
+            if self.progress:
+                self.progress(f"direct dynamics: t = {t:.3g} s of {self.t1:.3g} s")
+
+
+def _singular(t, kappa):
+    return "singular", (f"stopped at t = {t:.6g} s: no independent set of coordinates is "
+                        f"well conditioned (best {kappa:.3g})")
+
+
+def _tolerance(q):
+    return 1e-13 * max(1.0, np.abs(q).max())
+
+
+def _run_python(lib, model, span, q, u, chosen, fun_tau, rec, opts, report):
+    """The reference path: SciPy's solver classes stepped from Python, one partition a segment."""
+    (t, t1), (ind_q, ind_u, kappa) = span, chosen
+    nfev, partitions = 0, []
     status, message = "finished", "reached the end of the interval"
     while t < t1:
         if kappa > 1e8:
-            status, message = "singular", (f"stopped at t = {t:.6g} s: no independent set of coordinates is "
-                                           f"well conditioned (best {kappa:.3g})")
+            status, message = _singular(t, kappa)
             break
         partitions.append((t, tuple(model.coordinate_names[i] for i in ind_q)))
-        rhs = _Partitioned(model, fun_tau, q, ind_q, ind_u, tol=1e-13 * max(1.0, np.abs(q).max()), t=t)
-        solver = _METHODS[method](rhs, t, np.concatenate([q[ind_q], u[ind_u]]), t1, rtol=rtol, atol=atol,
-                                  max_step=max_step)
+        rhs = _Partitioned(model, fun_tau, q, ind_q, ind_u, tol=_tolerance(q), t=t)
+        solver = _METHODS[opts["method"]](rhs, t, np.concatenate([q[ind_q], u[ind_u]]), t1, rtol=opts["rtol"],
+                                          atol=opts["atol"], max_step=opts["max_step"])
         try:
-            status, message = _segment(model, rhs, solver, t1, [max(cond_limit, 4 * kappa)], rec, report)
+            status, message = _segment(model, rhs, solver, t1, [max(opts["cond_limit"], 4 * kappa)], rec, report)
         except SingularConfigurationError as exc:
             status, message = "singular", f"stopped at a singular configuration: {exc}"
         except LoopdynError as exc:
@@ -264,10 +323,82 @@ def simulate(model, t_span, q0, u0=None, tau=None, t_eval=None, method="DOP853",
         t = solver.t
         q, u = rhs.state(t, solver.y)[:2]
         ind_q, ind_u, kappa = _choose(model, q, t)
-    status = "finished" if status == "repartition" else status
-    t_arr = np.array(rec.t)
-    q_arr, u_arr = (np.array(x).reshape(-1, model.n) for x in (rec.q, rec.u))
-    tau_arr = np.array([fun_tau(*row) for row in zip(t_arr, q_arr, u_arr)]).reshape(len(t_arr), model.k)
-    res = float(np.abs(model.position(q_arr, t_arr)[0]).max()) if model.m_h and len(t_arr) else 0.0
-    return SimulationResult(t_arr, q_arr, u_arr, tau_arr, tuple(model.coordinate_names), tuple(model.input_names),
-                            status, message, nfev, tuple(partitions), res)
+    return ("finished" if status == "repartition" else status), message, nfev, partitions
+
+
+def _run_native(lib, model, span, q, u, chosen, fun_tau, rec, opts, report):
+    """The compiled path: the same DOP853 steps in C; Python only re-chooses partitions."""
+    (t, t1), (ind_q, ind_u, kappa) = span, chosen
+    out = _NativeOutput(lib, rec)
+    sim = lib.Sim(t=t, t_end=min(report.stop, t1), rtol=opts["rtol"], atol=opts["atol"],
+                  max_step=opts["max_step"], **out.fields())
+    tau = fun_tau(t, q, u)
+    nfev, partitions, ctx = 0, [], None
+    while True:
+        if ctx is None:
+            if kappa > 1e8:
+                return (*_singular(sim.t, kappa), nfev, partitions)
+            partitions.append((sim.t, tuple(model.coordinate_names[i] for i in ind_q)))
+            ctx = _native_context(lib, model, q, ind_q, ind_u, tau, sim.t)
+            sim.y[:] = list(np.concatenate([q[ind_q], u[ind_u]]))
+            sim.have_f, sim.limit = 0, max(opts["cond_limit"], 4 * kappa)
+        code = lib.simulate(ctx, sim)
+        out.drain(sim)
+        report(sim.t)
+        if code == "ok" and sim.t < t1:
+            sim.t_end = min(report.stop, t1)
+            continue
+        if code == "condition":
+            q, u = np.array(ctx.q_ref), np.array(ctx.u)
+            best = _choose(model, q, sim.t)
+            if best[2] < _kappa(model, q, sim.t, ind_q, ind_u) / 2:
+                nfev += ctx.nfev
+                (ind_q, ind_u, kappa), ctx = best, None
+            else:
+                sim.limit = 4 * sim.growth      # a singular position: step across on this partition
+            continue
+        if code != "full":
+            nfev += ctx.nfev
+            return (*_native_status(code, sim.t), nfev, partitions)
+
+
+def _native_status(code, t):
+    if code == "ok":
+        return "finished", "reached the end of the interval"
+    if code == "failed":
+        return "failed", f"integrator failed at t = {t:.6g} s: the required step size is less than spacing between numbers"
+    return "singular", f"stopped at a singular configuration at t = {t:.6g} s (Newton or eq. 20 failed)"
+
+
+def _native_context(lib, model, q, ind_q, ind_u, tau, t):
+    ctx = lib.Rhs(tol=_tolerance(q), t_ref=t)
+    for name, idx in (("ind_q", ind_q), ("dep_q", complement(model.n, ind_q)), ("ind_u", ind_u),
+                      ("dep_u", complement(model.n, ind_u))):
+        getattr(ctx, name)[:len(idx)] = [int(i) for i in idx]
+    ctx.tau[:model.k] = [float(x) for x in tau]
+    ctx.q_ref[:] = [float(x) for x in q]
+    return ctx
+
+
+class _NativeOutput:
+    """Output buffers the compiled loop fills; emptied into the recorder whenever it returns."""
+
+    def __init__(self, lib, rec):
+        self.rec, self.n = rec, lib.n
+        self.t_eval = None if rec.t_eval is None else np.ascontiguousarray(rec.t_eval)
+        cap = 4096 if self.t_eval is None else max(1, len(self.t_eval) - rec.next)
+        self.t, self.q, self.u = np.zeros(cap), np.zeros((cap, lib.n)), np.zeros((cap, lib.n))
+
+    def fields(self) -> dict:
+        d = {name: getattr(self, name).ctypes.data_as(_D) for name in ("t", "q", "u")}
+        f = {"t_out": d["t"], "q_out": d["q"], "u_out": d["u"], "cap": len(self.t)}
+        if self.t_eval is not None:
+            f |= {"t_eval": self.t_eval.ctypes.data_as(_D), "n_eval": len(self.t_eval), "i_eval": self.rec.next}
+        return f
+
+    def drain(self, sim):
+        for i in range(sim.n_out):
+            self.rec.add(float(self.t[i]), self.q[i].copy(), self.u[i].copy())
+        sim.n_out = 0
+        if self.t_eval is not None:
+            self.rec.next = sim.i_eval

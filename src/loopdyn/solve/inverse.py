@@ -7,6 +7,7 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 from ..errors import AssemblyError, SingularConfigurationError, UnderactuatedError
+from ..native.library import native
 from .assembly import assemble, newton
 from .partition import (accelerations, complement, default_independent, partition, resolve_indices,
                         velocities)
@@ -37,7 +38,7 @@ class InverseDynamicsResult:
     coordinate_names: tuple
     input_names: tuple
     independent: tuple          # names of the independent speeds used for B
-    cond: np.ndarray            # condition number of BᵀQ per sample
+    cond: np.ndarray            # 1-norm condition number of BᵀQ per sample (2-norm with more inputs than dof)
 
     def input_function(self):
         """``tau(t, q=None, u=None) -> (k,)``: a cubic spline through the samples, to drive
@@ -59,7 +60,9 @@ def inverse_kinematics(model, trajectory, times, q_guess=None, progress=None) ->
 
     The branch is the one reached from ``q_guess`` (default: the reference assembly) at the
     first sample and kept by continuation: each sample starts from a second-order Taylor
-    step of the previous one.
+    step of the previous one.  With native code (:mod:`loopdyn.native`) and holonomic
+    constraints the continuation runs in one compiled call; where it stops, the NumPy path
+    runs instead and reports the sample.
     """
     times = np.asarray(times, dtype=float)
     ind = resolve_indices(model, trajectory.names)
@@ -71,6 +74,11 @@ def inverse_kinematics(model, trajectory, times, q_guess=None, progress=None) ->
     guess = np.array(model.guess if q_guess is None else q_guess, dtype=float)
     guess[ind] = qi[0]
     q[0] = assemble(model, guess, fixed=ind, t=times[0])
+    lib = native(model)
+    if lib and model.m == model.m_h and len(ind) == lib.p:
+        code, q_n, u_n, ud_n = lib.inverse_kinematics(times, qi, ui, udi, ind, free, q[0])[:4]
+        if code == "ok":
+            return _kinematics(model, times, q_n, u_n, ud_n, ind)
     u, ud = np.zeros((N, model.n)), np.zeros((N, model.n))
     for k in range(N):
         if k:
@@ -84,7 +92,11 @@ def inverse_kinematics(model, trajectory, times, q_guess=None, progress=None) ->
         ud[k] = accelerations(model, q[k], u[k], udi[k], ind, times[k])
         if progress and (k % max(1, N // 10) == 0 or k == N - 1):
             progress(f"inverse kinematics: sample {k + 1}/{N}")
-    res = np.linalg.norm(model.position(q, times)[0], axis=-1) if model.m_h else np.zeros(N)
+    return _kinematics(model, times, q, u, ud, ind)
+
+
+def _kinematics(model, times, q, u, ud, ind) -> KinematicsResult:
+    res = np.linalg.norm(model.position(q, times)[0], axis=-1) if model.m_h else np.zeros(len(times))
     return KinematicsResult(times, q, u, ud, tuple(model.coordinate_names),
                             tuple(model.coordinate_names[i] for i in ind), res)
 
@@ -105,19 +117,38 @@ def inverse_dynamics(model, t, q=None, u=None, ud=None, independent=None, cond_l
     if k < p:
         raise UnderactuatedError(p, k, f" in {model.name!r} (inputs: {', '.join(model.input_names) or 'none'})")
     ind = resolve_indices(model, independent) if independent is not None else default_independent(model, q[0], t[0])
+    names = (tuple(model.coordinate_names), tuple(model.input_names), tuple(model.coordinate_names[i] for i in ind))
+    lib = native(model)
+    if lib and k == p:
+        code, tau, cond, _ = lib.inverse_dynamics(np.broadcast_to(t, len(q)), q, u, ud, ind, complement(model.n, ind),
+                                                  cond_limit)
+        if code == "ok":
+            return InverseDynamicsResult(t, q, u, ud, tau, *names, cond)
     M, h, Q = model.dynamics(q, u, t)[:3]
     P = partition(model, q, ind, t)
     BT = np.swapaxes(P.B, -1, -2)
     A = BT @ Q                                                             # (N, p, k)
     b = np.einsum("...ij,...j->...i", BT, np.einsum("...ij,...j->...i", M, ud) + h)
-    s = np.linalg.svd(A, compute_uv=False)                                 # (N, min(p, k))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        cond = np.where(s[..., p - 1] > 0, s[..., 0] / s[..., p - 1], np.inf) if p else np.ones(len(t))
+    cond = _condition(A, p, k)
     bad = np.flatnonzero(~(cond < cond_limit))
     if bad.size:
         i = int(bad[0])
         raise SingularConfigurationError("BᵀQ (inputs against independent motions)", cond[i], q[i],
                                          sample=i, t=float(t[i]), names=model.coordinate_names)
     tau = np.linalg.solve(A, b[..., None])[..., 0] if k == p else np.einsum("...ij,...j->...i", np.linalg.pinv(A), b)
-    return InverseDynamicsResult(t, q, u, ud, tau, tuple(model.coordinate_names), tuple(model.input_names),
-                                 tuple(model.coordinate_names[i] for i in ind), cond)
+    return InverseDynamicsResult(t, q, u, ud, tau, *names, cond)
+
+
+def _condition(A, p, k) -> np.ndarray:
+    """Condition number of each ``BᵀQ`` (N, p, k): the 1-norm one when square (as the native
+    path computes it), else σ_max/σ_p."""
+    if not p:
+        return np.ones(len(A))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        if k == p:
+            try:
+                return np.linalg.norm(A, 1, axis=(-2, -1)) * np.linalg.norm(np.linalg.inv(A), 1, axis=(-2, -1))
+            except np.linalg.LinAlgError:
+                pass                                   # some sample singular: the SVD says which
+        s = np.linalg.svd(A, compute_uv=False)
+        return np.where(s[..., p - 1] > 0, s[..., 0] / s[..., p - 1], np.inf)
