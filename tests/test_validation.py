@@ -56,7 +56,9 @@ def simulate_four_bar(N, t_end):
     u0 = np.zeros(model.n)
     u0[:N + 1] = -1.0                          # every crank at -1 rad/s: B0 moves at (+1, 0) m/s
     times = [t for t in FOUR_BAR[N] if t <= t_end]
-    return model, ld.simulate(model, (0, t_end), model.guess, u0, t_eval=[0.0] + times), times
+    # the reference path: crossing the flat position on one partition succeeds or fails with the
+    # rounding of each evaluation, and this is the run the closing note measures
+    return model, ld.simulate(model, (0, t_end), model.guess, u0, t_eval=[0.0] + times, backend="python"), times
 
 
 def test_four_bar_a02_n2():

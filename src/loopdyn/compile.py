@@ -45,7 +45,7 @@ class _Printer(PythonCodePrinter):
 
     def _print_Pow(self, expr, rational=False):
         base, exp = expr.args
-        b = self.parenthesize(base, 0)
+        b = self._print(base) if base.is_Symbol else f"({self._print(base)})"
         if exp.is_Integer and 1 <= abs(int(exp)) <= 4:
             product = "*".join([b] * abs(int(exp)))
             return f"({product})" if exp > 0 else f"(1.0/({product}))"

@@ -6,6 +6,8 @@ by ``python -m loopdyn.examples`` and checked against it by the tests.
 from importlib import resources
 from pathlib import Path
 
+from .delta import delta
+from .five_bar import five_bar
 from .n_four_bar import n_four_bar
 from .pendulum import pendulum
 from .quick_return import quick_return
@@ -14,6 +16,8 @@ from .rss_ppap import rss_ppap, rss_ppap_trajectory
 from .slider_crank import slider_crank
 
 CATALOGUE = {
+    "delta": delta,
+    "five_bar": five_bar,
     "n_four_bar": n_four_bar,
     "pendulum": pendulum,
     "quick_return": quick_return,
@@ -29,5 +33,5 @@ def path(name: str) -> Path:
     return Path(str(resources.files(__package__) / f"{name}.yaml"))
 
 
-__all__ = ["CATALOGUE", "n_four_bar", "path", "pendulum", "quick_return", "rrr3", "rss_ppap",
+__all__ = ["CATALOGUE", "delta", "five_bar", "n_four_bar", "path", "pendulum", "quick_return", "rrr3", "rss_ppap",
            "rss_ppap_trajectory", "slider_crank"]

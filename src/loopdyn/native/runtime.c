@@ -70,9 +70,12 @@ static int eliminate(int rows, const double *A, const double *w, const int *ind,
     double Jh[SZ(LD_M * LD_M)];
     int piv[SZ(LD_M)];
     for (int i = 0; i < rows; i++) {
-        for (int j = 0; j < rows; j++) Jh[i * rows + j] = A[i * LD_N + dep[j]];
-        for (int j = 0; j < nind; j++) X[i * cols + j] = -A[i * LD_N + ind[j]];
-        X[i * cols + nind] = w ? -w[i] : 0.0;
+        /* each row scaled to unit size first: near a singular position whole rows of J shrink
+         * together (the flat N four-bar), and scaled they stay well conditioned */
+        const double big = max_abs(LD_N, A + i * LD_N), sc = big > 0.0 ? 1.0 / big : 1.0;
+        for (int j = 0; j < rows; j++) Jh[i * rows + j] = sc * A[i * LD_N + dep[j]];
+        for (int j = 0; j < nind; j++) X[i * cols + j] = -sc * A[i * LD_N + ind[j]];
+        X[i * cols + nind] = w ? -sc * w[i] : 0.0;
     }
     if (lu(rows, Jh, piv)) return LD_SINGULAR;
     lu_solve(rows, Jh, piv, X, cols);
@@ -215,8 +218,11 @@ static int newton(double *q, double t, const int *dep_q, double tol, int max_ite
         *res = sqrt(r);
         if (!isfinite(*res)) return LD_NEWTON;
         if (*res <= tol || it == max_iter) break;
-        for (int i = 0; i < LD_MH; i++)
-            for (int j = 0; j < LD_MH; j++) A[i * LD_MH + j] = Phi[i * LD_N + dep_q[j]];
+        for (int i = 0; i < LD_MH; i++) {
+            const double big = max_abs(LD_N, Phi + i * LD_N), sc = big > 0.0 ? 1.0 / big : 1.0;
+            for (int j = 0; j < LD_MH; j++) A[i * LD_MH + j] = sc * Phi[i * LD_N + dep_q[j]];
+            f[i] *= sc;
+        }
         if (lu(LD_MH, A, piv)) return LD_NEWTON;
         lu_solve(LD_MH, A, piv, f, 1);
         for (int j = 0; j < LD_MH; j++) q[dep_q[j]] -= f[j];
