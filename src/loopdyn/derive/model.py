@@ -14,6 +14,16 @@ from .kane import kane
 from .kinematics import Kinematics
 
 
+def coordinate_index(model_name: str, coordinate_names, names) -> list:
+    """Indices of the coordinates ``names`` (names or symbols) among ``coordinate_names``."""
+    table = {name: i for i, name in enumerate(coordinate_names)}
+    try:
+        return [table[str(x)] for x in names]
+    except KeyError as exc:
+        raise ModelError(f"{exc.args[0]!r} is not a coordinate of {model_name!r} "
+                         f"(coordinates: {', '.join(table)})") from None
+
+
 @dataclass
 class ConstraintReport:
     """What happened to the constraint equations (labels name loop and component)."""
@@ -79,12 +89,7 @@ class SymbolicModel:
 
     def index(self, names) -> list:
         """Indices of coordinates given by name (or symbol)."""
-        table = {str(q): i for i, q in enumerate(self.coordinates)}
-        try:
-            return [table[str(x)] for x in names]
-        except KeyError as exc:
-            raise ModelError(f"{exc.args[0]!r} is not a coordinate of {self.name!r} "
-                             f"(coordinates: {', '.join(table)})") from None
+        return coordinate_index(self.name, [str(q) for q in self.coordinates], names)
 
     def B(self, independent) -> sp.Matrix:
         """Symbolic ``B`` of eq. (12) for the independent speeds named, for display only.

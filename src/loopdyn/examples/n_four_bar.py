@@ -17,8 +17,10 @@ from ..mechanism import Mechanism
 from ..transforms import rot_z, trans
 
 
-def n_four_bar(N: int = 2) -> Mechanism:
-    m = Mechanism(f"n_four_bar_{N}" if N != 2 else "n_four_bar",
+def n_four_bar(N: int = 2, actuated: bool = False) -> Mechanism:
+    """``actuated``: a torque ``tau`` on the first crank (the benchmark itself is free)."""
+    suffix = ("" if N == 2 else f"_{N}") + ("_actuated" if actuated else "")
+    m = Mechanism(f"n_four_bar{suffix}",
                   description=f"IFToMM A02 N four-bar, N = {N}: {2 * N + 1} bars through a singular position")
     L, mass, g = m.parameter("L", 1.0, "m"), m.parameter("m", 1.0, "kg"), m.parameter("g", 9.81, "m/s^2")
     inertia = sp.diag(0, mass * L**2 / 12, mass * L**2 / 12)
@@ -35,6 +37,8 @@ def n_four_bar(N: int = 2) -> Mechanism:
         m.body(f"coupler{j}", f"coupler{j}", mass, com=(L / 2, 0, 0), inertia=inertia)
         m.loop(f"coupler{j}_end", f"tip{j}", ["x", "y"], name=f"loop{j}")
     m.gravity((0, -g, 0))
+    if actuated:
+        m.actuator("tau", joint=phi[0])
     m.end_effector = "tip0"
     m.simulation("benchmark", 10.0, initial={c.name: c.guess for c in m.coordinates},
                  speeds={f"phi{i}": -1.0 for i in range(N + 1)})

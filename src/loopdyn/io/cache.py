@@ -1,8 +1,9 @@
 """A disk cache of derived and compiled models.
 
-The key is a hash of the mechanism's model-file text (which describes it completely: the
-tests check that ``load(save(m))`` derives the same equations), the parameter overrides and
-the loopdyn version, so a changed model or a new release never reads a stale entry.  Entries
+The key is a hash of the mechanism's model-file data (which describes it completely: the
+tests check that ``load(save(m))`` derives the same equations; hashed as JSON, which is
+quicker to write than YAML), the parameter overrides and the loopdyn version, so a changed
+model or a new release never reads a stale entry.  Entries
 are pickles of :class:`~loopdyn.NumericModel` (the generated sources, rebuilt on load) that
 loopdyn itself wrote under ``$LOOPDYN_CACHE`` (default ``~/.cache/loopdyn``); a damaged
 entry is derived again.
@@ -10,11 +11,13 @@ entry is derived again.
 from __future__ import annotations
 
 import hashlib
+import json
 import os
 import pickle
+import sys
 from pathlib import Path
 
-from .modelfile import dumps
+from .modelfile import to_data
 
 
 def cache_dir() -> Path:
@@ -23,7 +26,8 @@ def cache_dir() -> Path:
 
 def key(mechanism, params=None) -> str:
     from .. import __version__
-    text = "\n".join([__version__, dumps(mechanism), repr(sorted((params or {}).items()))])
+    text = "\n".join([__version__, sys.version, json.dumps(to_data(mechanism), default=str),
+                      repr(sorted((params or {}).items()))])
     return hashlib.sha256(text.encode()).hexdigest()[:32]
 
 

@@ -1,0 +1,321 @@
+"""loopdyn against SymPy's KanesMethod and Pinocchio, in one run on one machine.
+
+    python benchmarks/run.py [--quick] [--json PATH]
+
+For each mechanism (five-bar, 3-RRR, 2RSS+PPaP, 3-RSS Delta, N four-bar): derive + compile time
+cold and cached, operation count after CSE, one right-hand-side evaluation, 1 s of simulation
+(DOP853, rtol 1e-8), and inverse dynamics over 10,000 samples, each beside the alternative on
+the same mechanism; then how loopdyn's cost grows with N on the N four-bar.  Timings are
+medians of interleaved repeats.  Prints one table with the ratios and writes the same as JSON.
+``--quick`` (CI) runs small sizes and asserts nothing about time.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import statistics
+import sys
+import tempfile
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+
+import loopdyn as ld  # noqa: E402
+from loopdyn.io.cache import cached_model  # noqa: E402
+from loopdyn.native.library import native, ptr  # noqa: E402
+from loopdyn.solve.partition import choose_independent, complement, default_independent, partition  # noqa: E402
+from sympy_route import SympyModel  # noqa: E402
+
+MECHANISMS = {
+    "five_bar": lambda: ld.examples.five_bar(),
+    "rrr3": lambda: ld.examples.rrr3(),
+    "rss_ppap": lambda: ld.examples.rss_ppap(friction=False),
+    "delta": lambda: ld.examples.delta(),
+    "four_bar_2": lambda: ld.examples.n_four_bar(2),
+}
+
+
+def median_time(fn, repeat=5, number=1):
+    """Median wall time [s] of one call of ``fn``."""
+    out = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        for _ in range(number):
+            fn()
+        out.append((time.perf_counter() - t0) / number)
+    return statistics.median(out)
+
+
+def interleaved(fns, repeat=5, number=1):
+    """Median times of several functions measured in turn, so drifts of the machine hit all alike."""
+    samples = [[] for _ in fns]
+    for _ in range(repeat):
+        for k, fn in enumerate(fns):
+            samples[k].append(median_time(fn, 1, number))
+    return [statistics.median(s) for s in samples]
+
+
+def state(model, speed=0.5):
+    """A consistent state at the reference assembly with every independent speed ``speed``."""
+    q = ld.assemble(model)
+    ind = choose_independent(model, q)
+    u = partition(model, q, ind).B @ np.full(len(ind), speed)
+    return q, u, ind
+
+
+# -- loopdyn ---------------------------------------------------------------------------------
+def loopdyn_figures(name, mech, samples):
+    with tempfile.TemporaryDirectory() as tmp:
+        os.environ["LOOPDYN_CACHE"] = tmp
+        t0 = time.perf_counter()
+        model, _ = cached_model(mech, directory=tmp)
+        t1 = time.perf_counter()
+        lib = native(model)                       # gcc, the first time
+        t2 = time.perf_counter()
+
+        def cached():
+            m, hit = cached_model(mech, directory=tmp)
+            assert hit
+            return native(m)
+        t_cached = median_time(cached, 3)
+    fig = dict(derive_compile_s=t1 - t0, c_build_s=t2 - t1, cached_s=t_cached,
+               ops=model.count_ops("dynamics") + model.count_ops("position") + model.count_ops("velocity"))
+    q, u, ind = state(model)
+    dep = complement(model.n, ind)
+    N = samples
+    Q, U, T = np.tile(q, (N, 1)), np.tile(u, (N, 1)), np.zeros(N)
+    tau0 = np.zeros(max(model.k, 1))
+    fig["rhs_batch_us"] = median_time(lambda: lib.forward_dynamics(T, Q, U, tau0[:model.k], ind, dep), 3) / N * 1e6
+    qd, ud, bad = np.empty(model.n), np.empty(model.n), np.zeros(1, np.int32)
+    I, D, t1a = lib.indices(ind), lib.indices(dep), np.zeros(1)
+    args = (1, ptr(t1a), ptr(q), ptr(u), ptr(tau0), ptr(I), ptr(D), ptr(qd), ptr(ud), ptr(bad))
+    f = lib.lib.ld_forward_dynamics
+    buffers = (q, u, tau0, I, D, qd, ud, bad, t1a)   # alive as long as the call: args holds bare addresses
+    fig["call"] = lambda _keep=buffers: f(*args)   # one state, called from Python (ctypes)
+    fig["rhs_call_us"] = median_time(fig["call"], 5, 2000) * 1e6
+    fig["rhs_error"] = float(np.abs(lib.forward_dynamics(T[:1], Q[:1], U[:1], tau0[:model.k], ind, dep)[2][0]
+                                    - ld.forward_dynamics(model, q, u)).max())
+    return model, fig
+
+
+def simulate_loopdyn(model, q, u):
+    return ld.simulate(model, (0, 1), q, u, rtol=1e-8, atol=1e-10, backend="native")
+
+
+def inverse_dynamics_figures(name, mech, model, samples):
+    """Inverse dynamics given consistent q, u, u̇ (10,000 samples), and the whole pipeline."""
+    spec = next(iter(mech.trajectories.values()), None)
+    if spec is None:
+        return {}, None
+    traj = ld.Trajectory.from_spec(spec, mech.t)
+    t = np.linspace(0, spec.duration, samples)
+    kin = ld.inverse_kinematics(model, traj, t)
+    ind = default_independent(model, kin.q[0], t[0])
+    names = [model.coordinate_names[i] for i in ind]
+    t_id = median_time(lambda: ld.inverse_dynamics(model, kin, independent=names), 5)
+    t_all = median_time(lambda: ld.inverse_dynamics(model, ld.inverse_kinematics(model, traj, t)), 3)
+    return dict(id_us=t_id / samples * 1e6, pipeline_us=t_all / samples * 1e6), kin
+
+
+# -- the alternatives -----------------------------------------------------------------------------
+def sympy_figures(mech, model, solver, q, u):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        sm = SympyModel(mech, ld.derive(mech), model, solver)
+        x0 = np.concatenate([q, u])
+        d = sm.rhs(x0)
+    ref = ld.forward_dynamics(model, q, u)
+    err = float(np.abs(d[model.n:] - ref).max())
+    return sm, dict(derive_s=sm.derive_time, lambdify_s=sm.lambdify_time, ops=sm.ops,
+                    rhs_error=err if np.isfinite(err) else float("nan"))
+
+
+def simulate_sympy(sm, q, u):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return solve_ivp(lambda t, x: sm.rhs(x), (0, 1), np.concatenate([q, u]), method="DOP853",
+                         rtol=1e-8, atol=1e-10)
+
+
+def pinocchio_id(name, kin, model, mech):
+    """Pinocchio driven from Python one sample at a time on the same samples: (µs, max |Δτ|).
+
+    The tree states are mapped from loopdyn's coordinates before the clock starts; the timed
+    loop is what a Python user runs per sample: rnea, closure Jacobians, null space, solve."""
+    names = model.coordinate_names
+    if name == "five_bar":
+        import pin_five_bar as pf
+        pm, pd, tips, idx = pf.build()
+        i = [names.index(n) for n in ("theta1", "beta1", "theta2", "beta2")]
+        tree = [np.array([pf.tree_state(*x[i], idx) for x in arr]) for arr in (kin.q, kin.u, kin.ud)]
+
+        def one(q, v, a):
+            return pf.inverse_dynamics(pm, pd, tips, idx, q, v, a)
+    else:
+        import pin_rss_ppap as pr
+        pm, pd, closures, idx = pr.build()
+        tree = [np.array([pr.tree_state(dict(zip(names, x)), idx) for x in arr]) for arr in (kin.q, kin.u, kin.ud)]
+
+        def one(q, v, a):
+            return pr.inverse_dynamics(pm, pd, closures, idx, q, v, a)[0]
+    tau = ld.inverse_dynamics(model, kin).tau
+    N = len(kin.t)
+    t0 = time.perf_counter()
+    out = [one(tree[0][k], tree[1][k], tree[2][k]) for k in range(N)]
+    wall = time.perf_counter() - t0
+    return dict(pin_id_us=wall / N * 1e6, pin_tau_error=float(np.abs(np.array(out) - tau).max()))
+
+
+# -- the run ---------------------------------------------------------------------------------------
+def compare(name, mech, samples, solvers):
+    print(f"  {name}: loopdyn", file=sys.stderr, flush=True)
+    model, fig = loopdyn_figures(name, mech, samples)
+    q, u, _ = state(model)
+    sims = {}
+    for solver in solvers:
+        print(f"  {name}: SymPy KanesMethod ({solver})", file=sys.stderr, flush=True)
+        sm, sfig = sympy_figures(mech, model, solver, q, u)
+        x0 = np.concatenate([q, u])
+        t_ld, t_sp = interleaved([fig["call"], lambda: sm.rhs(x0)], 5, 500)
+        sfig["rhs_us"], sfig["rhs_loopdyn_call_us"] = t_sp * 1e6, t_ld * 1e6
+        if np.isfinite(sfig["rhs_error"]):
+            r = simulate_sympy(sm, q, u)
+            t_sim_sp = median_time(lambda: simulate_sympy(sm, q, u), 3)
+            res = float(np.abs(model.position(r.y[:model.n].T)[0]).max()) if model.m_h else 0.0
+            sfig |= dict(sim_s=t_sim_sp, sim_nfev=int(r.nfev), sim_residual=res,
+                         final=r.y[:model.n, -1])
+        fig[f"sympy_{solver}"] = sfig
+    r = simulate_loopdyn(model, q, u)
+    fig |= dict(sim_s=median_time(lambda: simulate_loopdyn(model, q, u), 5), sim_nfev=int(r.nfev),
+                sim_residual=r.max_residual, sim_status=r.status)
+    for solver in solvers:
+        final = fig[f"sympy_{solver}"].pop("final", None)
+        if final is not None:
+            fig[f"sympy_{solver}"]["sim_agreement"] = float(np.abs(final - r.q[-1]).max())
+    idfig, kin = inverse_dynamics_figures(name, mech, model, samples)
+    fig |= idfig
+    fig.pop("call")
+    return model, fig, kin
+
+
+def growth(sizes, samples):
+    rows = []
+    for N in sizes:
+        mech = ld.examples.n_four_bar(N, actuated=True)          # a torque on the first crank, for τ
+        print(f"  N four-bar, N = {N}", file=sys.stderr, flush=True)
+        t0 = time.perf_counter()
+        model = ld.compile(ld.derive(mech))
+        t1 = time.perf_counter()
+        lib = native(model)
+        t2 = time.perf_counter()
+        q, u, ind = state(model)
+        dep = complement(model.n, ind)
+        Q, U, T = np.tile(q, (samples, 1)), np.tile(u, (samples, 1)), np.zeros(samples)
+        rhs = median_time(lambda: lib.forward_dynamics(T, Q, U, [0.0], ind, dep), 3) / samples * 1e6
+        kin_t = np.linspace(0, 0.5, samples)
+        # inverse dynamics on a free motion: the simulated samples and their accelerations
+        sim = ld.simulate(model, (0, 0.5), q, u, t_eval=kin_t, rtol=1e-8, atol=1e-10)
+        ud = lib.forward_dynamics(sim.t, sim.q, sim.u, [0.0], ind, dep)[2]
+        assert lib.inverse_dynamics(sim.t, sim.q, sim.u, ud, ind, dep, 1e10)[0] == "ok"
+        ID = median_time(lambda: lib.inverse_dynamics(sim.t, sim.q, sim.u, ud, ind, dep, 1e10), 3) / samples * 1e6
+        rows.append(dict(N=N, bodies=2 * N + 1, derive_compile_s=t1 - t0, c_build_s=t2 - t1, rhs_us=rhs,
+                         id_us=ID))
+    if len(rows) > 1:
+        b = np.log([r["bodies"] for r in rows])
+        for key in ("derive_compile_s", "rhs_us", "id_us"):
+            rows[-1][f"exponent_{key}"] = float(np.polyfit(b, np.log([r[key] for r in rows]), 1)[0])
+    return rows
+
+
+def table(results, rows):
+    def ratio(a, b):
+        return f"{a / b:7.1f}x" if b and np.isfinite(a) else "    n/a"
+    lines = [f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
+             f"Python {platform.python_version()}", ""]
+    head = (f"{'mechanism':12s} {'route':16s} {'derive+compile':>14s} {'cached':>8s} {'ops':>6s} {'RHS µs':>8s} "
+            f"{'ratio':>8s} {'sim 1 s':>9s} {'ratio':>8s} {'nfev':>6s} {'max|f|':>8s} {'ID µs':>7s} {'ratio':>8s}")
+    lines += [head, "-" * len(head)]
+    for name, fig in results.items():
+        lines.append(f"{name:12s} {'loopdyn':16s} {fig['derive_compile_s']:12.2f} s {fig['cached_s']:6.3f} s "
+                     f"{fig['ops']:6d} {fig['rhs_batch_us']:8.2f} {'':>8s} {fig['sim_s'] * 1e3:6.2f} ms {'':>8s} "
+                     f"{fig['sim_nfev']:6d} {fig['sim_residual']:8.1e} "
+                     f"{fig.get('id_us', float('nan')):7.2f} {'':>8s}")
+        lines.append(f"{'':12s} {'  (call from Py)':16s} {'+ C build':>14s} {fig['c_build_s']:6.2f} s {'':>6s} "
+                     f"{fig['rhs_call_us']:8.2f}")
+        for key, sfig in fig.items():
+            if not key.startswith("sympy_"):
+                continue
+            sim = sfig.get("sim_s", float("nan"))
+            lines.append(f"{'':12s} {'SymPy ' + key[6:]:16s} {sfig['derive_s'] + sfig['lambdify_s']:12.2f} s "
+                         f"{'':>8s} {sfig['ops']:6d} {sfig['rhs_us']:8.1f} {ratio(sfig['rhs_us'], sfig['rhs_loopdyn_call_us'])} "
+                         f"{sim * 1e3:6.1f} ms {ratio(sim, fig['sim_s'])} {sfig.get('sim_nfev', 0):6d} "
+                         f"{sfig.get('sim_residual', float('nan')):8.1e}   u̇ error {sfig['rhs_error']:.1e}")
+        if "pin_id_us" in fig:
+            lines.append(f"{'':12s} {'Pinocchio (Py)':16s} {'':>14s} {'':>8s} {'':>6s} {'':>8s} {'':>8s} {'':>9s} "
+                         f"{'':>8s} {'':>6s} {'':>8s} {fig['pin_id_us']:7.2f} {ratio(fig['pin_id_us'], fig['id_us'])}"
+                         f"   |Δτ| {fig['pin_tau_error']:.1e}")
+        if "pipeline_us" in fig:
+            lines.append(f"{'':12s} {'  IK+vel+acc+ID':16s} {'':>14s} {'':>8s} {'':>6s} {'':>8s} {'':>8s} {'':>9s} "
+                         f"{'':>8s} {'':>6s} {'':>8s} {fig['pipeline_us']:7.2f}")
+    if rows:
+        lines += ["", "N four-bar growth (loopdyn):",
+                  f"{'N':>4s} {'bodies':>6s} {'derive+compile':>15s} {'C build':>8s} {'RHS µs':>8s} {'ID µs':>8s}"]
+        for r in rows:
+            lines.append(f"{r['N']:4d} {r['bodies']:6d} {r['derive_compile_s']:13.2f} s {r['c_build_s']:6.2f} s "
+                         f"{r['rhs_us']:8.2f} {r['id_us']:8.2f}")
+        last = rows[-1]
+        if "exponent_rhs_us" in last:
+            lines.append(f"fitted exponent in the number of bodies: derive+compile {last['exponent_derive_compile_s']:.2f}, "
+                         f"RHS {last['exponent_rhs_us']:.2f}, ID {last['exponent_id_us']:.2f}")
+    return "\n".join(lines)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="small sizes, for CI (asserts nothing about time)")
+    ap.add_argument("--json", type=Path, help="also write the figures here")
+    args = ap.parse_args(argv)
+    samples = 500 if args.quick else 10_000
+    names = ["five_bar", "rss_ppap"] if args.quick else list(MECHANISMS)
+    solvers = ["CRAMER"] if args.quick else ["LU", "CRAMER"]
+    results = {}
+    for name in names:
+        mech = MECHANISMS[name]()
+        model, fig, kin = compare(name, mech, samples, solvers if name != "four_bar_2" or not args.quick else [])
+        results[name] = fig
+    # Pinocchio: the five-bar as compared above; the 2RSS+PPaP with its friction (Pinocchio's model has it)
+    try:
+        mech = ld.examples.five_bar()
+        model = ld.compile(ld.derive(mech))
+        _, kin = inverse_dynamics_figures("five_bar", mech, model, samples)
+        results["five_bar"] |= pinocchio_id("five_bar", kin, model, mech)
+        mech = ld.examples.rss_ppap()
+        model = ld.compile(ld.derive(mech))
+        idfig, kin = inverse_dynamics_figures("rss_ppap", mech, model, samples)
+        results["rss_ppap_friction"] = {"id_us": idfig["id_us"], "pipeline_us": idfig["pipeline_us"]}
+        results["rss_ppap_friction"] |= pinocchio_id("rss_ppap_friction", kin, model, mech)
+    except ImportError:
+        print("Pinocchio is not installed (pip install loopdyn[xcheck]): its column is left out", file=sys.stderr)
+    rows = growth([2, 5] if args.quick else [2, 5, 10, 20, 40], samples)
+    print(table({k: v for k, v in results.items() if "ops" in v}, rows))
+    for k, v in results.items():
+        if "ops" not in v:
+            print(f"\n{k}: loopdyn ID {v['id_us']:.2f} µs/sample (pipeline {v['pipeline_us']:.2f}), "
+                  f"Pinocchio from Python {v.get('pin_id_us', float('nan')):.2f} µs/sample "
+                  f"({v.get('pin_id_us', float('nan')) / v['id_us']:.1f}x), |Δτ| {v.get('pin_tau_error', float('nan')):.1e}")
+    if args.json:
+        args.json.write_text(json.dumps({"machine": platform.platform(), "quick": args.quick, "mechanisms": results,
+                                         "growth": rows}, indent=1, default=float))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
