@@ -73,8 +73,9 @@ def state(model, speed=0.5):
 
 # -- loopdyn ---------------------------------------------------------------------------------
 def loopdyn_figures(name, mech, samples):
+    saved = os.environ.get("LOOPDYN_CACHE")
     with tempfile.TemporaryDirectory() as tmp:
-        os.environ["LOOPDYN_CACHE"] = tmp
+        os.environ["LOOPDYN_CACHE"] = tmp           # a cold cache, native library included
         t0 = time.perf_counter()
         model, _ = cached_model(mech, directory=tmp)
         t1 = time.perf_counter()
@@ -86,6 +87,7 @@ def loopdyn_figures(name, mech, samples):
             assert hit
             return native(m)
         t_cached = median_time(cached, 3)
+    os.environ.pop("LOOPDYN_CACHE") if saved is None else os.environ.update(LOOPDYN_CACHE=saved)
     fig = dict(derive_compile_s=t1 - t0, c_build_s=t2 - t1, cached_s=t_cached,
                ops=model.count_ops("dynamics") + model.count_ops("position") + model.count_ops("velocity"))
     q, u, ind = state(model)
@@ -211,11 +213,13 @@ def growth(sizes, samples):
     for N in sizes:
         mech = ld.examples.n_four_bar(N, actuated=True)          # a torque on the first crank, for τ
         print(f"  N four-bar, N = {N}", file=sys.stderr, flush=True)
-        t0 = time.perf_counter()
-        model = ld.compile(ld.derive(mech))
-        t1 = time.perf_counter()
-        lib = native(model)
-        t2 = time.perf_counter()
+        with tempfile.TemporaryDirectory() as tmp:
+            t0 = time.perf_counter()
+            model = cached_model(mech, directory=tmp)[0]
+            t1 = time.perf_counter()
+            lib = native(model)
+            t2 = time.perf_counter()
+            t_cached = median_time(lambda: native(cached_model(mech, directory=tmp)[0]), 3)
         q, u, ind = state(model)
         dep = complement(model.n, ind)
         Q, U, T = np.tile(q, (samples, 1)), np.tile(u, (samples, 1)), np.zeros(samples)
@@ -226,8 +230,8 @@ def growth(sizes, samples):
         ud = lib.forward_dynamics(sim.t, sim.q, sim.u, [0.0], ind, dep)[2]
         assert lib.inverse_dynamics(sim.t, sim.q, sim.u, ud, ind, dep, 1e10)[0] == "ok"
         ID = median_time(lambda: lib.inverse_dynamics(sim.t, sim.q, sim.u, ud, ind, dep, 1e10), 3) / samples * 1e6
-        rows.append(dict(N=N, bodies=2 * N + 1, derive_compile_s=t1 - t0, c_build_s=t2 - t1, rhs_us=rhs,
-                         id_us=ID))
+        rows.append(dict(N=N, bodies=2 * N + 1, derive_compile_s=t1 - t0, c_build_s=t2 - t1, cached_s=t_cached,
+                         rhs_us=rhs, id_us=ID))
     if len(rows) > 1:
         b = np.log([r["bodies"] for r in rows])
         for key in ("derive_compile_s", "rhs_us", "id_us"):
@@ -267,10 +271,11 @@ def table(results, rows):
                          f"{'':>8s} {'':>6s} {'':>8s} {fig['pipeline_us']:7.2f}")
     if rows:
         lines += ["", "N four-bar growth (loopdyn):",
-                  f"{'N':>4s} {'bodies':>6s} {'derive+compile':>15s} {'C build':>8s} {'RHS µs':>8s} {'ID µs':>8s}"]
+                  f"{'N':>4s} {'bodies':>6s} {'derive+compile':>15s} {'C build':>8s} {'cached':>8s} {'RHS µs':>8s} "
+                  f"{'ID µs':>8s}"]
         for r in rows:
             lines.append(f"{r['N']:4d} {r['bodies']:6d} {r['derive_compile_s']:13.2f} s {r['c_build_s']:6.2f} s "
-                         f"{r['rhs_us']:8.2f} {r['id_us']:8.2f}")
+                         f"{r['cached_s']:6.3f} s {r['rhs_us']:8.2f} {r['id_us']:8.2f}")
         last = rows[-1]
         if "exponent_rhs_us" in last:
             lines.append(f"fitted exponent in the number of bodies: derive+compile {last['exponent_derive_compile_s']:.2f}, "
@@ -283,6 +288,7 @@ def main(argv=None):
     ap.add_argument("--quick", action="store_true", help="small sizes, for CI (asserts nothing about time)")
     ap.add_argument("--json", type=Path, help="also write the figures here")
     args = ap.parse_args(argv)
+    warnings.filterwarnings("ignore", category=RuntimeWarning)     # SymPy's LU route dividing by zero
     samples = 500 if args.quick else 10_000
     names = ["five_bar", "rss_ppap"] if args.quick else list(MECHANISMS)
     solvers = ["CRAMER"] if args.quick else ["LU", "CRAMER"]
