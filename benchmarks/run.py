@@ -89,7 +89,7 @@ def loopdyn_figures(name, mech, samples):
         t_cached = median_time(cached, 3)
     os.environ.pop("LOOPDYN_CACHE") if saved is None else os.environ.update(LOOPDYN_CACHE=saved)
     fig = dict(derive_compile_s=t1 - t0, c_build_s=t2 - t1, cached_s=t_cached,
-               ops=model.count_ops("dynamics") + model.count_ops("position") + model.count_ops("velocity"))
+               ops=sum(model.count_ops(g) for g in ("position", "velocity", "bias", "dynamics")))
     q, u, ind = state(model)
     dep = complement(model.n, ind)
     N = samples
@@ -214,12 +214,14 @@ def growth(sizes, samples):
         mech = ld.examples.n_four_bar(N, actuated=True)          # a torque on the first crank, for τ
         print(f"  N four-bar, N = {N}", file=sys.stderr, flush=True)
         with tempfile.TemporaryDirectory() as tmp:
+            os.environ["LOOPDYN_CACHE"] = tmp           # a cold cache, native library included
             t0 = time.perf_counter()
             model = cached_model(mech, directory=tmp)[0]
             t1 = time.perf_counter()
             lib = native(model)
             t2 = time.perf_counter()
             t_cached = median_time(lambda: native(cached_model(mech, directory=tmp)[0]), 3)
+        os.environ.pop("LOOPDYN_CACHE")
         q, u, ind = state(model)
         dep = complement(model.n, ind)
         Q, U, T = np.tile(q, (samples, 1)), np.tile(u, (samples, 1)), np.zeros(samples)
