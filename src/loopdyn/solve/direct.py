@@ -227,7 +227,8 @@ def simulate(model, t_span, q0, u0=None, tau=None, t_eval=None, method="DOP853",
     it has.  It stops as singular when no partition is better than 1e8 at a restart.
     progress: optional callable receiving a line at every tenth of the interval.
     backend: 'native' (compiled DOP853; constant inputs only), 'python' (SciPy's solver
-    classes, the reference) or 'auto' (native where it applies and a compiler is present).
+    classes, the reference) or 'auto' (native where it applies and a compiler is present; if
+    the compiled run fails, the reference path goes on from its last output sample).
     """
     t0, t1 = map(float, t_span)
     lib = _backend(model, backend, tau, method)
@@ -246,9 +247,16 @@ def simulate(model, t_span, q0, u0=None, tau=None, t_eval=None, method="DOP853",
     marks = list(np.linspace(t0, t1, 11)[1:]) if progress else [t1]
     report = _Progress(progress, marks, t1)
     run = _run_native if lib else _run_python
+    opts = dict(method=method, rtol=rtol, atol=atol, max_step=max_step, cond_limit=cond_limit)
     status, message, nfev, partitions = run(lib, model, (t0, t1), q, u, (ind_q, ind_u, kappa), fun_tau, rec,
-                                            dict(method=method, rtol=rtol, atol=atol, max_step=max_step,
-                                                 cond_limit=cond_limit), report)
+                                            opts, report)
+    if lib and backend == "auto" and status == "failed" and rec.t:
+        # the compiled loop could not get across (a singular position crossed on the edge of the
+        # rounding): the reference path carries on from the last output sample
+        tk, qk, uk = rec.t[-1], rec.q[-1], rec.u[-1]
+        more = _run_python(None, model, (tk, t1), qk, uk, _choose(model, qk, tk), fun_tau, rec, opts, report)
+        status, nfev, partitions = more[0], nfev + more[2], partitions + more[3]
+        message = f"{more[1]} (the compiled run {message}; the reference path went on from t = {tk:.6g} s)"
     t_arr = np.array(rec.t)
     q_arr, u_arr = (np.array(x).reshape(-1, model.n) for x in (rec.q, rec.u))
     tau_arr = np.array([fun_tau(*row) for row in zip(t_arr, q_arr, u_arr)]).reshape(len(t_arr), model.k)
