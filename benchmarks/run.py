@@ -104,12 +104,12 @@ def loopdyn_figures(name, mech, samples):
     fig["call"] = lambda _keep=buffers: f(*args)   # one state, called from Python (ctypes)
     fig["rhs_call_us"] = median_time(fig["call"], 5, 2000) * 1e6
     fig["rhs_error"] = float(np.abs(lib.forward_dynamics(T[:1], Q[:1], U[:1], tau0[:model.k], ind, dep)[2][0]
-                                    - ld.forward_dynamics(model, q, u)).max())
+                                    - ld.forward_dynamics(model, q, u, tau0[:model.k])).max())
     return model, fig
 
 
-def simulate_loopdyn(model, q, u):
-    return ld.simulate(model, (0, 1), q, u, rtol=1e-8, atol=1e-10, backend="native")
+def simulate_loopdyn(model, q, u, tau=None):
+    return ld.simulate(model, (0, 1), q, u, tau=tau, rtol=1e-8, atol=1e-10, backend="native")
 
 
 def inverse_dynamics_figures(name, mech, model, samples):
@@ -128,13 +128,14 @@ def inverse_dynamics_figures(name, mech, model, samples):
 
 
 # -- the alternatives -----------------------------------------------------------------------------
-def sympy_figures(mech, model, solver, q, u):
+def sympy_figures(mech, model, solver, q, u, tau=None):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        sm = SympyModel(mech, ld.derive(mech), model, solver)
+        torques = None if tau is None else dict(zip(model.input_names, tau))
+        sm = SympyModel(mech, ld.derive(mech), model, solver, torques)
         x0 = np.concatenate([q, u])
         d = sm.rhs(x0)
-    ref = ld.forward_dynamics(model, q, u)
+    ref = ld.forward_dynamics(model, q, u, tau)
     err = float(np.abs(d[model.n:] - ref).max())
     return sm, dict(derive_s=sm.derive_time, lambdify_s=sm.lambdify_time, ops=sm.ops,
                     rhs_error=err if np.isfinite(err) else float("nan"))
@@ -177,14 +178,20 @@ def pinocchio_id(name, kin, model, mech):
 
 
 # -- the run ---------------------------------------------------------------------------------------
+HOLD = {"delta"}     # free, the Delta falls into its stretched (singular) pose within 1 s: held static
+
+
 def compare(name, mech, samples, solvers):
     print(f"  {name}: loopdyn", file=sys.stderr, flush=True)
     model, fig = loopdyn_figures(name, mech, samples)
     q, u, _ = state(model)
-    sims = {}
+    tau = None
+    if name in HOLD:           # the static torques at the reference pose, in both routes
+        tau = ld.inverse_dynamics(model, [0.0], q[None], np.zeros((1, model.n)), np.zeros((1, model.n))).tau[0]
+        fig["sim_inputs"] = dict(zip(model.input_names, map(float, tau)))
     for solver in solvers:
         print(f"  {name}: SymPy KanesMethod ({solver})", file=sys.stderr, flush=True)
-        sm, sfig = sympy_figures(mech, model, solver, q, u)
+        sm, sfig = sympy_figures(mech, model, solver, q, u, tau)
         x0 = np.concatenate([q, u])
         t_ld, t_sp = interleaved([fig["call"], lambda: sm.rhs(x0)], 5, 500)
         sfig["rhs_us"], sfig["rhs_loopdyn_call_us"] = t_sp * 1e6, t_ld * 1e6
@@ -195,8 +202,8 @@ def compare(name, mech, samples, solvers):
             sfig |= dict(sim_s=t_sim_sp, sim_nfev=int(r.nfev), sim_residual=res,
                          final=r.y[:model.n, -1])
         fig[f"sympy_{solver}"] = sfig
-    r = simulate_loopdyn(model, q, u)
-    fig |= dict(sim_s=median_time(lambda: simulate_loopdyn(model, q, u), 5), sim_nfev=int(r.nfev),
+    r = simulate_loopdyn(model, q, u, tau)
+    fig |= dict(sim_s=median_time(lambda: simulate_loopdyn(model, q, u, tau), 5), sim_nfev=int(r.nfev),
                 sim_residual=r.max_residual, sim_status=r.status)
     for solver in solvers:
         final = fig[f"sympy_{solver}"].pop("final", None)

@@ -22,7 +22,9 @@ from loopdyn.solve.partition import best_dependent
 class SympyModel:
     """``rhs(x)`` of the full state ``x = [q, u]`` (loopdyn's coordinate order) and timings."""
 
-    def __init__(self, mech, sym, model, solver="LU"):
+    def __init__(self, mech, sym, model, solver="LU", torques=None):
+        """``torques``: constant inputs {actuator name: value [N m]} for joint actuators on the angle
+        of a frame's last rotation, its parent the base (the Delta's arms)."""
         t0 = time.perf_counter()
         values = {p.symbol: sp.Float(p.value) for p in mech.parameters}
         names = list(sym.coordinate_names)
@@ -56,6 +58,13 @@ class SympyModel:
                               if inertia[i, j] != 0), me.Dyadic(0))
                 bodies.append(me.RigidBody(body.name, P, F, mass, (dyadic, P)))
             loads.append((P, mass * (g[0] * N.x + g[1] * N.y + g[2] * N.z)))
+            frame = mech.frames[body.frame]
+            for act in mech.actuators if torques and frame.parent == "N" and frame.transform.rotations else ():
+                rot = frame.transform.rotations[-1]
+                if act.name in torques and act.kind == "joint" and rot.angle == act.variable \
+                        and isinstance(bodies[-1], me.RigidBody):
+                    axis = sum((float(c) * e for c, e in zip(rot.axis, (F.x, F.y, F.z))), me.Vector(0))
+                    loads.append((F, float(torques[act.name]) * axis))
         f = sym.f.xreplace(to_q)
         qd_to_u = dict(zip([qi.diff(me.dynamicsymbols._t) for qi in q], u))
         vel = f.diff(me.dynamicsymbols._t).xreplace(qd_to_u)
