@@ -195,9 +195,13 @@ def compare(name, mech, samples, solvers):
         x0 = np.concatenate([q, u])
         t_ld, t_sp = interleaved([fig["call"], lambda: sm.rhs(x0)], 5, 500)
         sfig["rhs_us"], sfig["rhs_loopdyn_call_us"] = t_sp * 1e6, t_ld * 1e6
-        if np.isfinite(sfig["rhs_error"]):
+        # a route whose u̇ is wrong (SymPy's LU elimination dividing by a near-zero pivot) is not
+        # timed: it integrates another system, and can crawl for hours
+        if sfig["rhs_error"] < 1e-6 * max(1.0, float(np.abs(ld.forward_dynamics(model, q, u, tau)).max())):
+            t0 = time.perf_counter()
             r = simulate_sympy(sm, q, u)
-            t_sim_sp = median_time(lambda: simulate_sympy(sm, q, u), 3)
+            t_sim_sp = time.perf_counter() - t0      # repeated only when short (the LU route may crawl)
+            t_sim_sp = median_time(lambda: simulate_sympy(sm, q, u), 3) if t_sim_sp < 5 else t_sim_sp
             res = float(np.abs(model.position(r.y[:model.n].T)[0]).max()) if model.m_h else 0.0
             sfig |= dict(sim_s=t_sim_sp, sim_nfev=int(r.nfev), sim_residual=res,
                          final=r.y[:model.n, -1])

@@ -98,6 +98,24 @@ static void spread(const double *X, const int *ind, const int *dep, double *B, d
     }
 }
 
+/* Bᵀ Y (LD_P x cols, into out_m) and Bᵀ v (LD_P, into out_v) for Y (LD_N x cols, row stride ldy):
+ * the projections onto the independent motions in eq. (19) and (20); B's zeros are skipped. */
+static void project(const double *B, const double *Y, int cols, int ldy, const double *v, double *out_m,
+                    double *out_v)
+{
+    for (int r = 0; r < LD_P; r++) {
+        double s = 0.0;
+        for (int c = 0; c < cols; c++) out_m[r * cols + c] = 0.0;
+        for (int i = 0; i < LD_N; i++) {
+            const double b = B[i * LD_P + r];
+            if (b == 0.0) continue;
+            s += b * v[i];
+            for (int c = 0; c < cols; c++) out_m[r * cols + c] += b * Y[i * ldy + c];
+        }
+        out_v[r] = s;
+    }
+}
+
 /* u̇ from the stacked system [BᵀM; J] u̇ = [Bᵀ(Qτ - h); -(J̇u + ẇ)] (eq. 20), and q̇ = V u + wk. */
 static int accelerations(const double *q, const double *u, double t, const double *tau,
                          const int *ind_u, const int *dep_u, double *qd, double *ud, double *growth)
@@ -112,17 +130,7 @@ static int accelerations(const double *q, const double *u, double t, const doubl
         f[i] = -h[i];
         for (int j = 0; j < LD_K; j++) f[i] += Q[i * SZ(LD_K) + j] * tau[j];
     }
-    for (int r = 0; r < LD_P; r++) {
-        double s = 0.0;
-        for (int c = 0; c < LD_N; c++) A[r * LD_N + c] = 0.0;
-        for (int i = 0; i < LD_N; i++) {
-            const double b = B[i * LD_P + r];
-            if (b == 0.0) continue;
-            s += b * f[i];
-            for (int c = 0; c < LD_N; c++) A[r * LD_N + c] += b * M[i * LD_N + c];
-        }
-        ud[r] = s;
-    }
+    project(B, M, LD_N, LD_N, f, A, ud);
     for (int i = 0; i < LD_M; i++) {
         for (int c = 0; c < LD_N; c++) A[(LD_P + i) * LD_N + c] = J[i * LD_N + c];
         ud[LD_P + i] = -bias[i];
@@ -172,17 +180,7 @@ int ld_inverse_dynamics(int N, const double *t, const double *q, const double *u
             for (int j = 0; j < LD_N; j++) v += M[i * LD_N + j] * uds[j];
             r[i] = v;
         }
-        for (int a = 0; a < LD_P; a++) {
-            double v = 0.0;
-            for (int j = 0; j < LD_P; j++) A[a * LD_P + j] = 0.0;
-            for (int i = 0; i < LD_N; i++) {
-                const double b = B[i * LD_P + a];
-                if (b == 0.0) continue;
-                v += b * r[i];
-                for (int j = 0; j < LD_P; j++) A[a * LD_P + j] += b * Q[i * SZ(LD_K) + j];
-            }
-            tau[s * SZ(LD_K) + a] = v;
-        }
+        project(B, Q, LD_P, SZ(LD_K), r, A, tau + s * SZ(LD_K));
         /* 1-norm condition number of BᵀQ from its explicit inverse (p is small) */
         double norm_a = 0.0, norm_inv = 0.0;
         for (int j = 0; j < LD_P; j++) {
