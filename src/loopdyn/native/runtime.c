@@ -10,10 +10,17 @@
 #define LD_NQ (LD_N - LD_MH)        /* independent coordinates */
 #define SZ(x) ((x) > 0 ? (x) : 1)   /* C has no zero-length arrays */
 
+/* the small dense kernels, unrolled (GCC); the generated groups stay at the build's -O2 */
+#if defined(__GNUC__) && !defined(__clang__)
+#define LD_KERNEL __attribute__((optimize("O3")))
+#else
+#define LD_KERNEL
+#endif
+
 enum { LD_OK = 0, LD_FAILED = 1, LD_CONDITION = 2, LD_FULL = 3, LD_SINGULAR = 4, LD_NEWTON = 5 };
 
 /* LU with partial pivoting in place (LAPACK's row swaps over whole rows). */
-static int lu(int n, double *a, int *piv)
+LD_KERNEL static int lu(int n, double *a, int *piv)
 {
     for (int k = 0; k < n; k++) {
         int p = k;
@@ -36,7 +43,7 @@ static int lu(int n, double *a, int *piv)
 }
 
 /* Solve with the factors of lu() for nrhs right-hand sides stored row-major in b (n x nrhs). */
-static void lu_solve(int n, const double *a, const int *piv, double *b, int nrhs)
+LD_KERNEL static void lu_solve(int n, const double *a, const int *piv, double *b, int nrhs)
 {
     for (int k = 0; k < n; k++)
         if (piv[k] != k)
@@ -63,7 +70,7 @@ static double max_abs(int n, const double *x)
 /* X = Ĵ⁻¹ [-A_ind | -w] for a rows x LD_N matrix A (J or ∂f/∂q) split by ind/dep: the
  * dependent rows of B and d in eq. (12).  X is rows x (nind + 1); w may be NULL.
  * *growth = max |X[:, :nind]|, which grows like 1/σ_min(Ĵ): the cheap conditioning proxy. */
-static int eliminate(int rows, const double *A, const double *w, const int *ind, const int *dep,
+LD_KERNEL static int eliminate(int rows, const double *A, const double *w, const int *ind, const int *dep,
                      double *X, double *growth)
 {
     const int nind = LD_N - rows, cols = nind + 1;
@@ -88,7 +95,7 @@ static int eliminate(int rows, const double *A, const double *w, const int *ind,
 }
 
 /* B (LD_N x LD_P) and d (LD_N) of eq. (12) from X of eliminate(). */
-static void spread(const double *X, const int *ind, const int *dep, double *B, double *d)
+LD_KERNEL static void spread(const double *X, const int *ind, const int *dep, double *B, double *d)
 {
     memset(B, 0, sizeof(double) * SZ(LD_N * LD_P));
     for (int j = 0; j < LD_P; j++) B[ind[j] * LD_P + j] = 1.0;
@@ -100,7 +107,7 @@ static void spread(const double *X, const int *ind, const int *dep, double *B, d
 
 /* Bᵀ Y (LD_P x cols, into out_m) and Bᵀ v (LD_P, into out_v) for Y (LD_N x cols, row stride ldy):
  * the projections onto the independent motions in eq. (19) and (20); B's zeros are skipped. */
-static void project(const double *B, const double *Y, int cols, int ldy, const double *v, double *out_m,
+LD_KERNEL static void project(const double *B, const double *Y, int cols, int ldy, const double *v, double *out_m,
                     double *out_v)
 {
     for (int r = 0; r < LD_P; r++) {
