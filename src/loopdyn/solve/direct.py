@@ -8,20 +8,20 @@ of drifting.  The accelerations solve the stacked system of eq. (20),
     [Bᵀ M]       [Bᵀ (Q τ - h)]
     [  J  ] u̇ =  [  -(J̇u + ẇ)  ].
 
-Two paths take the same steps.  The reference path steps one of SciPy's ``solve_ivp``
+Two paths run the same method.  The reference path steps one of SciPy's ``solve_ivp``
 methods (``DOP853`` by default) one step at a time from Python, which lets the run change
 partition when ``Ĵ`` grows ill-conditioned, report progress, and stop cleanly at a singular
 configuration keeping every sample computed before it.  The native path (default where a C
 compiler is present, the inputs are constant and the method is DOP853) runs the same DOP853,
-Newton and eq. (20) in compiled code and returns to Python only to re-choose a partition
-(when the growth ``max |Ĵ⁻¹ J_I|`` of either partition passes the limit), to empty its
-output buffer, and at the end.
+Newton and eq. (20) in compiled code (SciPy's coefficients and step control; output times are
+hit by shortening a step instead of by dense output) and returns to Python only to re-choose a
+partition (when the growth ``max |Ĵ⁻¹ J_I|`` of either partition passes the limit), to empty
+its output buffer, at progress marks and at the end.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import ctypes
+from dataclasses import dataclass
 
 import numpy as np
 from scipy.integrate import BDF, DOP853, LSODA, RK23, RK45, Radau
@@ -335,7 +335,7 @@ def _run_python(lib, model, span, q, u, chosen, fun_tau, rec, opts, report):
 
 
 def _run_native(lib, model, span, q, u, chosen, fun_tau, rec, opts, report):
-    """The compiled path: the same DOP853 steps in C; Python only re-chooses partitions."""
+    """The compiled path: the same DOP853 in C; Python only re-chooses partitions."""
     (t, t1), (ind_q, ind_u, kappa) = span, chosen
     out = _NativeOutput(lib, rec)
     sim = lib.Sim(t=t, t_end=min(report.stop, t1), rtol=opts["rtol"], atol=opts["atol"],
