@@ -100,7 +100,6 @@ def _python_sources(name: str, g: _Reduced, args: dict) -> tuple[str, str]:
     (``t`` maps to one symbol)."""
     body = [f"    {sym} = {e}" for sym, e in g.repl]
     body += [f"    _o{k} = np.zeros(_shape + {shape!r})" for k, shape in enumerate(g.shapes)]
-    values = g.reduced
     ret = "    return " + ", ".join(f"_o{k}" for k in range(len(g.shapes))) + ("," if len(g.shapes) == 1 else "")
     first = next((a for a, syms in args.items() if a != "t" and syms), None)
 
@@ -116,7 +115,7 @@ def _python_sources(name: str, g: _Reduced, args: dict) -> tuple[str, str]:
         lines.append(f"    _shape = np.broadcast_shapes({first}.shape[:-1], np.shape(t))" if batched and first
                      else "    _shape = ()")
         lines += body
-        for (k, idx), value in zip(g.where, values):
+        for (k, idx), value in zip(g.where, g.reduced):
             key = ", ".join((["..."] if batched else []) + idx) or "..."
             lines.append(f"    _o{k}[{key}] = {value}")
         return "\n".join(lines + [ret]) + "\n"

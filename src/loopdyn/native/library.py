@@ -22,7 +22,7 @@ from ..io.cache import cache_dir
 
 FLAGS = ["-O2", "-std=c99", "-fPIC", "-shared"]
 CODES = {0: "ok", 1: "failed", 2: "condition", 3: "full", 4: "singular", 5: "newton"}
-_D, _I = ctypes.POINTER(ctypes.c_double), ctypes.POINTER(ctypes.c_int)
+_D = ctypes.POINTER(ctypes.c_double)
 
 
 class BuildError(RuntimeError):
@@ -102,7 +102,6 @@ class Library:
         lib.ld_sizes(sizes)
         if tuple(sizes[:4]) != (n, m, mh, k) or (sizes[4], sizes[5]) != (ctypes.sizeof(self.Rhs), ctypes.sizeof(self.Sim)):
             raise BuildError(f"{path}: the library does not match the model (sizes {tuple(sizes)})")
-        self._tau0 = np.zeros(_sz(k))
 
     @staticmethod
     def indices(idx) -> np.ndarray:

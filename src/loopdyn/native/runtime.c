@@ -67,25 +67,46 @@ static double max_abs(int n, const double *x)
     return big;
 }
 
+/* 1 / the largest entry of a row of LD_N: each row of a Jacobian is scaled to unit size before it
+ * is factored, since near a singular position whole rows shrink together (the flat N four-bar),
+ * and scaled they stay well conditioned. */
+static double row_scale(const double *row)
+{
+    const double big = max_abs(LD_N, row);
+    return big > 0.0 ? 1.0 / big : 1.0;
+}
+
+/* The row-scaled LU of a dependent block Ĵ, kept to solve further right-hand sides. */
+typedef struct {
+    int n, piv[SZ(LD_M)];
+    double lu[SZ(LD_M * LD_M)], sc[SZ(LD_M)];
+} ld_factor_t;
+
+/* Ĵ⁻¹ b in place for a right-hand side b (F->n) in the unscaled rows. */
+static void factor_solve(const ld_factor_t *F, double *b)
+{
+    for (int i = 0; i < F->n; i++) b[i] *= F->sc[i];
+    lu_solve(F->n, F->lu, F->piv, b, 1);
+}
+
 /* X = Ĵ⁻¹ [-A_ind | -w] for a rows x LD_N matrix A (J or ∂f/∂q) split by ind/dep: the
  * dependent rows of B and d in eq. (12).  X is rows x (nind + 1); w may be NULL.
- * *growth = max |X[:, :nind]|, which grows like 1/σ_min(Ĵ): the cheap conditioning proxy. */
+ * *growth = max |X[:, :nind]|, which grows like 1/σ_min(Ĵ): the cheap conditioning proxy.
+ * The factors of Ĵ are left in *F when it is not NULL. */
 LD_KERNEL static int eliminate(int rows, const double *A, const double *w, const int *ind, const int *dep,
-                     double *X, double *growth)
+                     double *X, double *growth, ld_factor_t *F)
 {
     const int nind = LD_N - rows, cols = nind + 1;
-    double Jh[SZ(LD_M * LD_M)];
-    int piv[SZ(LD_M)];
+    ld_factor_t local, *f = F ? F : &local;
+    f->n = rows;
     for (int i = 0; i < rows; i++) {
-        /* each row scaled to unit size first: near a singular position whole rows of J shrink
-         * together (the flat N four-bar), and scaled they stay well conditioned */
-        const double big = max_abs(LD_N, A + i * LD_N), sc = big > 0.0 ? 1.0 / big : 1.0;
-        for (int j = 0; j < rows; j++) Jh[i * rows + j] = sc * A[i * LD_N + dep[j]];
+        const double sc = f->sc[i] = row_scale(A + i * LD_N);
+        for (int j = 0; j < rows; j++) f->lu[i * rows + j] = sc * A[i * LD_N + dep[j]];
         for (int j = 0; j < nind; j++) X[i * cols + j] = -sc * A[i * LD_N + ind[j]];
         X[i * cols + nind] = w ? -sc * w[i] : 0.0;
     }
-    if (lu(rows, Jh, piv)) return LD_SINGULAR;
-    lu_solve(rows, Jh, piv, X, cols);
+    if (lu(rows, f->lu, f->piv)) return LD_SINGULAR;
+    lu_solve(rows, f->lu, f->piv, X, cols);
     if (growth) {
         double big = 0.0;
         for (int i = 0; i < rows; i++) for (int j = 0; j < nind; j++) big = fabs(X[i * cols + j]) > big ? fabs(X[i * cols + j]) : big;
@@ -123,16 +144,20 @@ LD_KERNEL static void project(const double *B, const double *Y, int cols, int ld
     }
 }
 
-/* u̇ from the stacked system [BᵀM; J] u̇ = [Bᵀ(Qτ - h); -(J̇u + ẇ)] (eq. 20), and q̇ = V u + wk. */
-static int accelerations(const double *q, const double *u, double t, const double *tau,
-                         const int *ind_u, const int *dep_u, double *qd, double *ud, double *growth)
+/* u̇ from the stacked system [BᵀM; J] u̇ = [Bᵀ(Qτ - h); -(J̇u + ẇ)] (eq. 20), and q̇ = V u + wk.
+ * B (LD_N x LD_P) of the partition ind_u/dep_u at the state, or NULL to form it here. */
+static int accelerations(const double *q, const double *u, double t, const double *tau, const int *ind_u,
+                         const int *dep_u, const double *B, double *qd, double *ud)
 {
     double M[LD_N * LD_N], h[LD_N], Q[SZ(LD_N * LD_K)], J[SZ(LD_M * LD_N)], bias[SZ(LD_M)], V[LD_N * LD_N], wk[LD_N];
-    double X[SZ(LD_M * (LD_P + 1))], B[SZ(LD_N * LD_P)], A[LD_N * LD_N], f[LD_N];
+    double X[SZ(LD_M * (LD_P + 1))], Bs[SZ(LD_N * LD_P)], A[LD_N * LD_N], f[LD_N];
     int piv[LD_N];
     ld_dynamics(q, u, t, M, h, Q, J, bias, V, wk);
-    if (LD_M && eliminate(LD_M, J, NULL, ind_u, dep_u, X, growth)) return LD_SINGULAR;
-    spread(X, ind_u, dep_u, B, NULL);
+    if (!B) {
+        if (LD_M && eliminate(LD_M, J, NULL, ind_u, dep_u, X, NULL, NULL)) return LD_SINGULAR;
+        spread(X, ind_u, dep_u, Bs, NULL);
+        B = Bs;
+    }
     for (int i = 0; i < LD_N; i++) {
         f[i] = -h[i];
         for (int j = 0; j < LD_K; j++) f[i] += Q[i * SZ(LD_K) + j] * tau[j];
@@ -158,12 +183,24 @@ int ld_forward_dynamics(int N, const double *t, const double *q, const double *u
 {
     for (int s = 0; s < N; s++) {
         *bad = s;
-        if (accelerations(q + s * LD_N, u + s * LD_N, t[s], tau + s * LD_K, ind_u, dep_u, qd + s * LD_N,
-                          ud + s * LD_N, NULL))
+        if (accelerations(q + s * LD_N, u + s * LD_N, t[s], tau + s * LD_K, ind_u, dep_u, NULL, qd + s * LD_N,
+                          ud + s * LD_N))
             return LD_SINGULAR;
     }
     *bad = -1;
     return LD_OK;
+}
+
+/* The 1-norm (largest column sum) of an n x n matrix. */
+static double norm1(int n, const double *A)
+{
+    double big = 0.0;
+    for (int j = 0; j < n; j++) {
+        double c = 0.0;
+        for (int i = 0; i < n; i++) c += fabs(A[i * n + j]);
+        big = c > big ? c : big;
+    }
+    return big;
 }
 
 /* --- inverse dynamics over N samples: Bᵀ Q τ = Bᵀ (M u̇ + h), eq. (19) ----------------------------- */
@@ -179,7 +216,7 @@ int ld_inverse_dynamics(int N, const double *t, const double *q, const double *u
         double growth = 0.0;
         *bad = s;
         ld_dynamics(qs, us, t[s], M, h, Q, J, bias, V, wk);
-        if (LD_M && eliminate(LD_M, J, NULL, ind_u, dep_u, X, &growth)) return LD_SINGULAR;
+        if (LD_M && eliminate(LD_M, J, NULL, ind_u, dep_u, X, &growth, NULL)) return LD_SINGULAR;
         if (!(growth < cond_limit)) return LD_CONDITION;
         spread(X, ind_u, dep_u, B, NULL);
         for (int i = 0; i < LD_N; i++) {
@@ -189,22 +226,12 @@ int ld_inverse_dynamics(int N, const double *t, const double *q, const double *u
         }
         project(B, Q, LD_P, SZ(LD_K), r, A, tau + s * SZ(LD_K));
         /* 1-norm condition number of BᵀQ from its explicit inverse (p is small) */
-        double norm_a = 0.0, norm_inv = 0.0;
-        for (int j = 0; j < LD_P; j++) {
-            double c = 0.0;
-            for (int i = 0; i < LD_P; i++) c += fabs(A[i * LD_P + j]);
-            norm_a = c > norm_a ? c : norm_a;
-        }
+        const double norm_a = norm1(LD_P, A);
         if (lu(LD_P, A, piv)) { cond[s] = INFINITY; return LD_CONDITION; }
         lu_solve(LD_P, A, piv, tau + s * SZ(LD_K), 1);
         for (int i = 0; i < LD_P * LD_P; i++) Ainv[i] = (i % (LD_P + 1)) == 0 ? 1.0 : 0.0;
         lu_solve(LD_P, A, piv, Ainv, LD_P);
-        for (int j = 0; j < LD_P; j++) {
-            double c = 0.0;
-            for (int i = 0; i < LD_P; i++) c += fabs(Ainv[i * LD_P + j]);
-            norm_inv = c > norm_inv ? c : norm_inv;
-        }
-        cond[s] = norm_a * norm_inv;
+        cond[s] = norm_a * norm1(LD_P, Ainv);
         if (!(cond[s] < cond_limit)) return LD_CONDITION;
     }
     *bad = -1;
@@ -224,7 +251,7 @@ static int newton(double *q, double t, const int *dep_q, double tol, int max_ite
         if (!isfinite(*res)) return LD_NEWTON;
         if (*res <= tol || it == max_iter) break;
         for (int i = 0; i < LD_MH; i++) {
-            const double big = max_abs(LD_N, Phi + i * LD_N), sc = big > 0.0 ? 1.0 / big : 1.0;
+            const double sc = row_scale(Phi + i * LD_N);
             for (int j = 0; j < LD_MH; j++) A[i * LD_MH + j] = sc * Phi[i * LD_N + dep_q[j]];
             f[i] *= sc;
         }
@@ -241,8 +268,8 @@ int ld_inverse_kinematics(int N, const double *t, const double *qi, const double
                           double *q, double *u, double *ud, double *res, int *bad)
 {
     double J[SZ(LD_M * LD_N)], w[SZ(LD_M)], V[LD_N * LD_N], wk[LD_N], bias[SZ(LD_M)];
-    double X[SZ(LD_M * (LD_P + 1))], Jh[SZ(LD_M * LD_M)], rhs[SZ(LD_M)];
-    int piv[SZ(LD_M)];
+    double X[SZ(LD_M * (LD_P + 1))], rhs[SZ(LD_M)];
+    ld_factor_t F;
     for (int s = 0; s < N; s++) {
         double *qs = q + s * LD_N, *us = u + s * LD_N, *uds = ud + s * LD_N, growth = 0.0;
         *bad = s;
@@ -254,7 +281,7 @@ int ld_inverse_kinematics(int N, const double *t, const double *qi, const double
         res[s] = 0.0;
         if (LD_MH && newton(qs, t[s], dep, tol, 50, res + s)) return LD_NEWTON;
         ld_velocity(qs, t[s], J, w, V, wk);
-        if (LD_M && eliminate(LD_M, J, w, ind, dep, X, &growth)) return LD_SINGULAR;
+        if (LD_M && eliminate(LD_M, J, w, ind, dep, X, &growth, &F)) return LD_SINGULAR;
         if (!(growth < cond_limit)) return LD_CONDITION;
         for (int j = 0; j < LD_P; j++) { us[ind[j]] = ui[s * LD_P + j]; uds[ind[j]] = udi[s * LD_P + j]; }
         for (int i = 0; i < LD_M; i++) {
@@ -268,10 +295,8 @@ int ld_inverse_kinematics(int N, const double *t, const double *qi, const double
             double v = -bias[i];
             for (int j = 0; j < LD_P; j++) v -= J[i * LD_N + ind[j]] * udi[s * LD_P + j];
             rhs[i] = v;
-            for (int j = 0; j < LD_M; j++) Jh[i * LD_M + j] = J[i * LD_N + dep[j]];
         }
-        if (lu(LD_M, Jh, piv)) return LD_SINGULAR;
-        lu_solve(LD_M, Jh, piv, rhs, 1);
+        factor_solve(&F, rhs);          /* the Ĵ of the speeds, already factored */
         for (int i = 0; i < LD_M; i++) uds[dep[i]] = rhs[i];
     }
     *bad = -1;
@@ -302,7 +327,7 @@ static int rhs(ld_rhs_t *c, double t, const double *y, double *dy)
     memset(d, 0, sizeof d);
     if (LD_M) {
         ld_velocity(c->q, t, J, w, V, wk);
-        if (eliminate(LD_M, J, w, c->ind_u, c->dep_u, X, &g)) return LD_SINGULAR;
+        if (eliminate(LD_M, J, w, c->ind_u, c->dep_u, X, &g, NULL)) return LD_SINGULAR;
     }
     spread(X, c->ind_u, c->dep_u, B, d);
     for (int i = 0; i < LD_N; i++) {
@@ -310,7 +335,7 @@ static int rhs(ld_rhs_t *c, double t, const double *y, double *dy)
         for (int j = 0; j < LD_P; j++) v += B[i * LD_P + j] * y[LD_NQ + j];
         c->u[i] = v;
     }
-    if (accelerations(c->q, c->u, t, c->tau, c->ind_u, c->dep_u, c->qd, ud, NULL)) return LD_SINGULAR;
+    if (accelerations(c->q, c->u, t, c->tau, c->ind_u, c->dep_u, B, c->qd, ud)) return LD_SINGULAR;
     c->growth = g;
     for (int j = 0; j < LD_NQ; j++) dy[j] = c->qd[c->ind_q[j]];
     for (int j = 0; j < LD_P; j++) dy[LD_NQ + j] = ud[c->ind_u[j]];
@@ -323,7 +348,7 @@ static double coordinate_growth(ld_rhs_t *c, double t)
     double f[SZ(LD_MH)], Phi[SZ(LD_MH * LD_N)], X[SZ(LD_MH * (LD_NQ + 1))], g = INFINITY;
     if (!LD_MH) return 0.0;
     ld_position(c->q, t, f, Phi);
-    return eliminate(LD_MH, Phi, NULL, c->ind_q, c->dep_q, X, &g) ? INFINITY : g;
+    return eliminate(LD_MH, Phi, NULL, c->ind_q, c->dep_q, X, &g, NULL) ? INFINITY : g;
 }
 
 #define NY (LD_NQ + LD_P)
@@ -348,7 +373,7 @@ static double rms(int n, const double *x, const double *scale)
 }
 
 /* SciPy's select_initial_step for order 7. */
-static int initial_step(ld_rhs_t *c, ld_sim_t *s, double t_stop)
+static void initial_step(ld_rhs_t *c, ld_sim_t *s, double t_stop)
 {
     double scale[SZ(NY)], y1[SZ(NY)], f1[SZ(NY)], diff[SZ(NY)];
     const double span = fabs(t_stop - s->t);
@@ -357,14 +382,13 @@ static int initial_step(ld_rhs_t *c, ld_sim_t *s, double t_stop)
     double h0 = (d0 < 1e-5 || d1 < 1e-5) ? 1e-6 : 0.01 * d0 / d1;
     h0 = h0 < span ? h0 : span;
     for (int i = 0; i < NY; i++) y1[i] = s->y[i] + h0 * s->f[i];
-    if (rhs(c, s->t + h0, y1, f1)) { s->h_abs = h0 * 1e-3; return LD_OK; }
+    if (rhs(c, s->t + h0, y1, f1)) { s->h_abs = h0 * 1e-3; return; }
     for (int i = 0; i < NY; i++) diff[i] = f1[i] - s->f[i];
     const double d2 = rms(NY, diff, scale) / h0, dm = d1 > d2 ? d1 : d2;
     double h1 = (d1 <= 1e-15 && d2 <= 1e-15) ? fmax(1e-6, h0 * 1e-3) : pow(0.01 / dm, 1.0 / 8.0);
     double h = fmin(100 * h0, h1);
     h = fmin(h, span);
     s->h_abs = fmin(h, s->max_step);
-    return LD_OK;
 }
 
 static void record(ld_rhs_t *c, ld_sim_t *s, double t)
