@@ -72,14 +72,16 @@ def state(model, speed=0.5):
 
 
 # -- loopdyn ---------------------------------------------------------------------------------
-def loopdyn_figures(name, mech, samples):
+def build_times(mech):
+    """``(model, library, figures)``: derive + compile on an empty cache, the C build, and the load
+    of both from the cache (median of 3)."""
     saved = os.environ.get("LOOPDYN_CACHE")
     with tempfile.TemporaryDirectory() as tmp:
         os.environ["LOOPDYN_CACHE"] = tmp           # a cold cache, native library included
         t0 = time.perf_counter()
         model, _ = cached_model(mech, directory=tmp)
         t1 = time.perf_counter()
-        lib = native(model)                       # gcc, the first time
+        lib = native(model)                       # the compiler, the first time
         t2 = time.perf_counter()
 
         def cached():
@@ -88,8 +90,12 @@ def loopdyn_figures(name, mech, samples):
             return native(m)
         t_cached = median_time(cached, 3)
     os.environ.pop("LOOPDYN_CACHE") if saved is None else os.environ.update(LOOPDYN_CACHE=saved)
-    fig = dict(derive_compile_s=t1 - t0, c_build_s=t2 - t1, cached_s=t_cached,
-               ops=sum(model.count_ops(g) for g in ("position", "velocity", "bias", "dynamics")))
+    return model, lib, dict(derive_compile_s=t1 - t0, c_build_s=t2 - t1, cached_s=t_cached)
+
+
+def loopdyn_figures(mech, samples):
+    model, lib, fig = build_times(mech)
+    fig["ops"] = sum(model.count_ops(g) for g in ("position", "velocity", "bias", "dynamics"))
     q, u, ind = state(model)
     dep = complement(model.n, ind)
     N = samples
@@ -112,7 +118,7 @@ def simulate_loopdyn(model, q, u, tau=None):
     return ld.simulate(model, (0, 1), q, u, tau=tau, rtol=1e-8, atol=1e-10, backend="native")
 
 
-def inverse_dynamics_figures(name, mech, model, samples):
+def inverse_dynamics_figures(mech, model, samples):
     """Inverse dynamics given consistent q, u, u̇ (10,000 samples), and the whole pipeline."""
     spec = next(iter(mech.trajectories.values()), None)
     if spec is None:
@@ -148,7 +154,7 @@ def simulate_sympy(sm, q, u):
                          rtol=1e-8, atol=1e-10)
 
 
-def pinocchio_id(name, kin, model, mech):
+def pinocchio_id(name, kin, model):
     """Pinocchio driven from Python one sample at a time on the same samples: (µs, max |Δτ|).
 
     The tree states are mapped from loopdyn's coordinates before the clock starts; the timed
@@ -183,7 +189,7 @@ HOLD = {"delta"}     # free, the Delta falls into its stretched (singular) pose 
 
 def compare(name, mech, samples, solvers):
     print(f"  {name}: loopdyn", file=sys.stderr, flush=True)
-    model, fig = loopdyn_figures(name, mech, samples)
+    model, fig = loopdyn_figures(mech, samples)
     q, u, _ = state(model)
     tau = None
     if name in HOLD:           # the static torques at the reference pose, in both routes
@@ -213,7 +219,7 @@ def compare(name, mech, samples, solvers):
         final = fig[f"sympy_{solver}"].pop("final", None)
         if final is not None:
             fig[f"sympy_{solver}"]["sim_agreement"] = float(np.abs(final - r.q[-1]).max())
-    idfig, kin = inverse_dynamics_figures(name, mech, model, samples)
+    idfig, kin = inverse_dynamics_figures(mech, model, samples)
     fig |= idfig
     fig.pop("call")
     return model, fig, kin
@@ -224,15 +230,7 @@ def growth(sizes, samples):
     for N in sizes:
         mech = ld.examples.n_four_bar(N, actuated=True)          # a torque on the first crank, for τ
         print(f"  N four-bar, N = {N}", file=sys.stderr, flush=True)
-        with tempfile.TemporaryDirectory() as tmp:
-            os.environ["LOOPDYN_CACHE"] = tmp           # a cold cache, native library included
-            t0 = time.perf_counter()
-            model = cached_model(mech, directory=tmp)[0]
-            t1 = time.perf_counter()
-            lib = native(model)
-            t2 = time.perf_counter()
-            t_cached = median_time(lambda: native(cached_model(mech, directory=tmp)[0]), 3)
-        os.environ.pop("LOOPDYN_CACHE")
+        model, lib, times = build_times(mech)
         q, u, ind = state(model)
         dep = complement(model.n, ind)
         Q, U, T = np.tile(q, (samples, 1)), np.tile(u, (samples, 1)), np.zeros(samples)
@@ -243,8 +241,7 @@ def growth(sizes, samples):
         ud = lib.forward_dynamics(sim.t, sim.q, sim.u, [0.0], ind, dep)[2]
         assert lib.inverse_dynamics(sim.t, sim.q, sim.u, ud, ind, dep, 1e10)[0] == "ok"
         ID = median_time(lambda: lib.inverse_dynamics(sim.t, sim.q, sim.u, ud, ind, dep, 1e10), 3) / samples * 1e6
-        rows.append(dict(N=N, bodies=2 * N + 1, derive_compile_s=t1 - t0, c_build_s=t2 - t1, cached_s=t_cached,
-                         rhs_us=rhs, id_us=ID))
+        rows.append(dict(N=N, bodies=2 * N + 1, **times, rhs_us=rhs, id_us=ID))
     if len(rows) > 1:
         b = np.log([r["bodies"] for r in rows])
         for key in ("derive_compile_s", "rhs_us", "id_us"):
@@ -305,22 +302,20 @@ def main(argv=None):
     samples = 500 if args.quick else 10_000
     names = ["five_bar", "rss_ppap"] if args.quick else list(MECHANISMS)
     solvers = ["CRAMER"] if args.quick else ["LU", "CRAMER"]
-    results = {}
+    results, five_bar = {}, None
     for name in names:
         mech = MECHANISMS[name]()
         model, fig, kin = compare(name, mech, samples, solvers if name != "four_bar_2" or not args.quick else [])
         results[name] = fig
+        five_bar = (kin, model) if name == "five_bar" else five_bar
     # Pinocchio: the five-bar as compared above; the 2RSS+PPaP with its friction (Pinocchio's model has it)
     try:
-        mech = ld.examples.five_bar()
-        model = ld.compile(ld.derive(mech))
-        _, kin = inverse_dynamics_figures("five_bar", mech, model, samples)
-        results["five_bar"] |= pinocchio_id("five_bar", kin, model, mech)
+        results["five_bar"] |= pinocchio_id("five_bar", *five_bar)
         mech = ld.examples.rss_ppap()
         model = ld.compile(ld.derive(mech))
-        idfig, kin = inverse_dynamics_figures("rss_ppap", mech, model, samples)
+        idfig, kin = inverse_dynamics_figures(mech, model, samples)
         results["rss_ppap_friction"] = {"id_us": idfig["id_us"], "pipeline_us": idfig["pipeline_us"]}
-        results["rss_ppap_friction"] |= pinocchio_id("rss_ppap_friction", kin, model, mech)
+        results["rss_ppap_friction"] |= pinocchio_id("rss_ppap_friction", kin, model)
     except ImportError:
         print("Pinocchio is not installed (pip install loopdyn[xcheck]): its column is left out", file=sys.stderr)
     rows = growth([2, 5] if args.quick else [2, 5, 10, 20, 40], samples)
