@@ -138,7 +138,7 @@ def sympy_figures(mech, model, solver, q, u, tau=None):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         torques = None if tau is None else dict(zip(model.input_names, tau))
-        sm = SympyModel(mech, ld.derive(mech), model, solver, torques)
+        sm = SympyModel(mech, model.symbolic, model, solver, torques)
         x0 = np.concatenate([q, u])
         d = sm.rhs(x0)
     ref = ld.forward_dynamics(model, q, u, tau)

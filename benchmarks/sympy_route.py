@@ -26,7 +26,7 @@ class SympyModel:
         """``torques``: constant inputs {actuator name: value [N m]} for joint actuators on the angle
         of a frame's last rotation, its parent the base (the Delta's arms)."""
         t0 = time.perf_counter()
-        values = {p.symbol: sp.Float(p.value) for p in mech.parameters}
+        values = {sym_: sp.Float(v) for sym_, v in mech.parameter_values().items()}
         names = list(sym.coordinate_names)
         q = me.dynamicsymbols(" ".join(f"q_{n}" for n in names), seq=True)
         u = me.dynamicsymbols(" ".join(f"u_{n}" for n in names), seq=True)
@@ -36,8 +36,8 @@ class SympyModel:
             to_q[by_name[name]] = sp.sympify(repl).xreplace(to_q)
         N, O = me.ReferenceFrame("N"), me.Point("O")
         O.set_vel(N, 0)
-        g = sum((ld.vector for ld in mech.loads if isinstance(ld, Gravity)), sp.zeros(3, 1)).xreplace(values)
-        if any(not isinstance(ld, Gravity) for ld in mech.loads):
+        g = sum((load.vector for load in mech.loads if isinstance(load, Gravity)), sp.zeros(3, 1)).xreplace(values)
+        if any(not isinstance(load, Gravity) for load in mech.loads):
             raise ValueError(f"{mech.name}: the SymPy route here models gravity only")
         bodies, loads = [], []
         for body in mech.bodies:
