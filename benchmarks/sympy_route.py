@@ -26,7 +26,7 @@ class SympyModel:
         """``torques``: constant inputs {actuator name: value [N m]} for joint actuators on the angle
         of a frame's last rotation, its parent the base (the Delta's arms)."""
         t0 = time.perf_counter()
-        values = {sym_: sp.Float(v) for sym_, v in mech.parameter_values().items()}
+        values = {symbol: sp.Float(v) for symbol, v in mech.parameter_values().items()}
         names = list(sym.coordinate_names)
         q = me.dynamicsymbols(" ".join(f"q_{n}" for n in names), seq=True)
         u = me.dynamicsymbols(" ".join(f"u_{n}" for n in names), seq=True)
