@@ -91,7 +91,8 @@ class Library:
             ("ind_q", ctypes.c_int * _sz(self.nq)), ("dep_q", ctypes.c_int * _sz(mh)),
             ("ind_u", ctypes.c_int * _sz(self.p)), ("dep_u", ctypes.c_int * _sz(m)),
             ("tau", dbl * _sz(k)), ("tol", dbl), ("t_ref", dbl), ("q_ref", dbl * n), ("qd_ref", dbl * n),
-            ("q", dbl * n), ("u", dbl * n), ("qd", dbl * n), ("growth", dbl), ("nfev", ctypes.c_long)]})
+            ("q", dbl * n), ("u", dbl * n), ("qd", dbl * n), ("growth", dbl), ("window", dbl),
+            ("nfev", ctypes.c_long), ("nfev_x", ctypes.c_long)]})
         ny = self.nq + self.p
         self.Sim = type("Sim", (ctypes.Structure,), {"_fields_": [
             ("t", dbl), ("t_end", dbl), ("h_abs", dbl), ("rtol", dbl), ("atol", dbl), ("max_step", dbl),

@@ -1,181 +1,4 @@
-/* loopdyn native runtime: coordinate partitioning, eq. (20), eq. (19) and DOP853.
- *
- * Appended to the generated groups (ld_position, ld_velocity, ld_bias, ld_dynamics) and the
- * DOP853 tables (DOP_A, DOP_B, DOP_C, DOP_E3, DOP_E5, taken from SciPy when the source is
- * generated, so this integrator and the reference path step alike).  All matrices are
- * row-major; index arrays name the independent ("ind") and dependent ("dep") columns.
- * Every function returns 0 on success and a positive code otherwise (see LD_* below).
- */
-#define LD_P (LD_N - LD_M)          /* independent speeds */
-#define LD_NQ (LD_N - LD_MH)        /* independent coordinates */
-#define SZ(x) ((x) > 0 ? (x) : 1)   /* C has no zero-length arrays */
-
-/* the small dense kernels, unrolled (GCC); the generated groups stay at the build's -O2 */
-#if defined(__GNUC__) && !defined(__clang__)
-#define LD_KERNEL __attribute__((optimize("O3")))
-#else
-#define LD_KERNEL
-#endif
-
-enum { LD_OK = 0, LD_FAILED = 1, LD_CONDITION = 2, LD_FULL = 3, LD_SINGULAR = 4, LD_NEWTON = 5 };
-
-/* LU with partial pivoting in place (LAPACK's row swaps over whole rows). */
-LD_KERNEL static int lu(int n, double *a, int *piv)
-{
-    for (int k = 0; k < n; k++) {
-        int p = k;
-        double big = fabs(a[k * n + k]);
-        for (int i = k + 1; i < n; i++)
-            if (fabs(a[i * n + k]) > big) { big = fabs(a[i * n + k]); p = i; }
-        piv[k] = p;
-        if (!(big > 0.0) || !isfinite(big)) return LD_SINGULAR;
-        if (p != k)
-            for (int j = 0; j < n; j++) { double s = a[k * n + j]; a[k * n + j] = a[p * n + j]; a[p * n + j] = s; }
-        const double inv = 1.0 / a[k * n + k];
-        for (int i = k + 1; i < n; i++) {
-            const double l = a[i * n + k] * inv;
-            a[i * n + k] = l;
-            if (l != 0.0)
-                for (int j = k + 1; j < n; j++) a[i * n + j] -= l * a[k * n + j];
-        }
-    }
-    return LD_OK;
-}
-
-/* Solve with the factors of lu() for nrhs right-hand sides stored row-major in b (n x nrhs). */
-LD_KERNEL static void lu_solve(int n, const double *a, const int *piv, double *b, int nrhs)
-{
-    for (int k = 0; k < n; k++)
-        if (piv[k] != k)
-            for (int j = 0; j < nrhs; j++) { double s = b[k * nrhs + j]; b[k * nrhs + j] = b[piv[k] * nrhs + j]; b[piv[k] * nrhs + j] = s; }
-    for (int i = 1; i < n; i++)
-        for (int k = 0; k < i; k++)
-            if (a[i * n + k] != 0.0)
-                for (int j = 0; j < nrhs; j++) b[i * nrhs + j] -= a[i * n + k] * b[k * nrhs + j];
-    for (int i = n - 1; i >= 0; i--) {
-        for (int k = i + 1; k < n; k++)
-            if (a[i * n + k] != 0.0)
-                for (int j = 0; j < nrhs; j++) b[i * nrhs + j] -= a[i * n + k] * b[k * nrhs + j];
-        for (int j = 0; j < nrhs; j++) b[i * nrhs + j] /= a[i * n + i];
-    }
-}
-
-static double max_abs(int n, const double *x)
-{
-    double big = 0.0;
-    for (int i = 0; i < n; i++) big = fabs(x[i]) > big ? fabs(x[i]) : big;
-    return big;
-}
-
-/* 1 / the largest entry of a row of LD_N: each row of a Jacobian is scaled to unit size before it
- * is factored, since near a singular position whole rows shrink together (the flat N four-bar),
- * and scaled they stay well conditioned. */
-static double row_scale(const double *row)
-{
-    const double big = max_abs(LD_N, row);
-    return big > 0.0 ? 1.0 / big : 1.0;
-}
-
-/* The row-scaled LU of a dependent block Ĵ, kept to solve further right-hand sides. */
-typedef struct {
-    int n, piv[SZ(LD_M)];
-    double lu[SZ(LD_M * LD_M)], sc[SZ(LD_M)];
-} ld_factor_t;
-
-/* Ĵ⁻¹ b in place for a right-hand side b (F->n) in the unscaled rows. */
-static void factor_solve(const ld_factor_t *F, double *b)
-{
-    for (int i = 0; i < F->n; i++) b[i] *= F->sc[i];
-    lu_solve(F->n, F->lu, F->piv, b, 1);
-}
-
-/* X = Ĵ⁻¹ [-A_ind | -w] for a rows x LD_N matrix A (J or ∂f/∂q) split by ind/dep: the
- * dependent rows of B and d in eq. (12).  X is rows x (nind + 1); w may be NULL.
- * *growth = max |X[:, :nind]|, which grows like 1/σ_min(Ĵ): the cheap conditioning proxy.
- * The factors of Ĵ are left in *F when it is not NULL. */
-LD_KERNEL static int eliminate(int rows, const double *A, const double *w, const int *ind, const int *dep,
-                     double *X, double *growth, ld_factor_t *F)
-{
-    const int nind = LD_N - rows, cols = nind + 1;
-    ld_factor_t local, *f = F ? F : &local;
-    f->n = rows;
-    for (int i = 0; i < rows; i++) {
-        const double sc = f->sc[i] = row_scale(A + i * LD_N);
-        for (int j = 0; j < rows; j++) f->lu[i * rows + j] = sc * A[i * LD_N + dep[j]];
-        for (int j = 0; j < nind; j++) X[i * cols + j] = -sc * A[i * LD_N + ind[j]];
-        X[i * cols + nind] = w ? -sc * w[i] : 0.0;
-    }
-    if (lu(rows, f->lu, f->piv)) return LD_SINGULAR;
-    lu_solve(rows, f->lu, f->piv, X, cols);
-    if (growth) {
-        double big = 0.0;
-        for (int i = 0; i < rows; i++) for (int j = 0; j < nind; j++) big = fabs(X[i * cols + j]) > big ? fabs(X[i * cols + j]) : big;
-        *growth = big;
-    }
-    return isfinite(max_abs(rows * cols, X)) ? LD_OK : LD_SINGULAR;
-}
-
-/* B (LD_N x LD_P) and d (LD_N) of eq. (12) from X of eliminate(). */
-LD_KERNEL static void spread(const double *X, const int *ind, const int *dep, double *B, double *d)
-{
-    memset(B, 0, sizeof(double) * SZ(LD_N * LD_P));
-    for (int j = 0; j < LD_P; j++) B[ind[j] * LD_P + j] = 1.0;
-    for (int i = 0; i < LD_M; i++) {
-        for (int j = 0; j < LD_P; j++) B[dep[i] * LD_P + j] = X[i * (LD_P + 1) + j];
-        if (d) d[dep[i]] = X[i * (LD_P + 1) + LD_P];
-    }
-}
-
-/* Bᵀ Y (LD_P x cols, into out_m) and Bᵀ v (LD_P, into out_v) for Y (LD_N x cols, row stride ldy):
- * the projections onto the independent motions in eq. (19) and (20); B's zeros are skipped. */
-LD_KERNEL static void project(const double *B, const double *Y, int cols, int ldy, const double *v, double *out_m,
-                    double *out_v)
-{
-    for (int r = 0; r < LD_P; r++) {
-        double s = 0.0;
-        for (int c = 0; c < cols; c++) out_m[r * cols + c] = 0.0;
-        for (int i = 0; i < LD_N; i++) {
-            const double b = B[i * LD_P + r];
-            if (b == 0.0) continue;
-            s += b * v[i];
-            for (int c = 0; c < cols; c++) out_m[r * cols + c] += b * Y[i * ldy + c];
-        }
-        out_v[r] = s;
-    }
-}
-
-/* u̇ from the stacked system [BᵀM; J] u̇ = [Bᵀ(Qτ - h); -(J̇u + ẇ)] (eq. 20), and q̇ = V u + wk.
- * B (LD_N x LD_P) of the partition ind_u/dep_u at the state, or NULL to form it here. */
-static int accelerations(const double *q, const double *u, double t, const double *tau, const int *ind_u,
-                         const int *dep_u, const double *B, double *qd, double *ud)
-{
-    double M[LD_N * LD_N], h[LD_N], Q[SZ(LD_N * LD_K)], J[SZ(LD_M * LD_N)], bias[SZ(LD_M)], V[LD_N * LD_N], wk[LD_N];
-    double X[SZ(LD_M * (LD_P + 1))], Bs[SZ(LD_N * LD_P)], A[LD_N * LD_N], f[LD_N];
-    int piv[LD_N];
-    ld_dynamics(q, u, t, M, h, Q, J, bias, V, wk);
-    if (!B) {
-        if (LD_M && eliminate(LD_M, J, NULL, ind_u, dep_u, X, NULL, NULL)) return LD_SINGULAR;
-        spread(X, ind_u, dep_u, Bs, NULL);
-        B = Bs;
-    }
-    for (int i = 0; i < LD_N; i++) {
-        f[i] = -h[i];
-        for (int j = 0; j < LD_K; j++) f[i] += Q[i * SZ(LD_K) + j] * tau[j];
-    }
-    project(B, M, LD_N, LD_N, f, A, ud);
-    for (int i = 0; i < LD_M; i++) {
-        for (int c = 0; c < LD_N; c++) A[(LD_P + i) * LD_N + c] = J[i * LD_N + c];
-        ud[LD_P + i] = -bias[i];
-    }
-    if (lu(LD_N, A, piv)) return LD_SINGULAR;
-    lu_solve(LD_N, A, piv, ud, 1);
-    for (int i = 0; i < LD_N; i++) {
-        double s = wk[i];
-        for (int j = 0; j < LD_N; j++) s += V[i * LD_N + j] * u[j];
-        qd[i] = s;
-    }
-    return isfinite(max_abs(LD_N, ud)) ? LD_OK : LD_SINGULAR;
-}
+/* The drivers of the runtime (double; see runtime.h for the layout of the generated source). */
 
 /* --- the right-hand side of eq. (20) for full (q, u), over N states (q̇, u̇ each N x LD_N) -------- */
 int ld_forward_dynamics(int N, const double *t, const double *q, const double *u, const double *tau,
@@ -238,30 +61,6 @@ int ld_inverse_dynamics(int N, const double *t, const double *q, const double *u
     return LD_OK;
 }
 
-/* --- position level: Newton on the dependent coordinates -------------------------------------- */
-static int newton(double *q, double t, const int *dep_q, double tol, int max_iter, double *res)
-{
-    double f[SZ(LD_MH)], Phi[SZ(LD_MH * LD_N)], A[SZ(LD_MH * LD_MH)];
-    int piv[SZ(LD_MH)];
-    for (int it = 0; it <= max_iter; it++) {
-        ld_position(q, t, f, Phi);
-        double r = 0.0;
-        for (int i = 0; i < LD_MH; i++) r += f[i] * f[i];
-        *res = sqrt(r);
-        if (!isfinite(*res)) return LD_NEWTON;
-        if (*res <= tol || it == max_iter) break;
-        for (int i = 0; i < LD_MH; i++) {
-            const double sc = row_scale(Phi + i * LD_N);
-            for (int j = 0; j < LD_MH; j++) A[i * LD_MH + j] = sc * Phi[i * LD_N + dep_q[j]];
-            f[i] *= sc;
-        }
-        if (lu(LD_MH, A, piv)) return LD_NEWTON;
-        lu_solve(LD_MH, A, piv, f, 1);
-        for (int j = 0; j < LD_MH; j++) q[dep_q[j]] -= f[j];
-    }
-    return *res <= 100.0 * tol ? LD_OK : LD_NEWTON;
-}
-
 /* --- inverse kinematics by continuation, then speeds and accelerations (eq. 12 and its rate) ---- */
 int ld_inverse_kinematics(int N, const double *t, const double *qi, const double *ui, const double *udi,
                           const int *ind, const int *dep, double tol, double cond_limit,
@@ -304,42 +103,32 @@ int ld_inverse_kinematics(int N, const double *t, const double *qi, const double
 }
 
 /* --- direct dynamics: DOP853 on y = [q_ind, u_ind] of one partition ----------------------------- */
-typedef struct {
-    /* partition */
-    int ind_q[SZ(LD_NQ)], dep_q[SZ(LD_MH)], ind_u[SZ(LD_P)], dep_u[SZ(LD_M)];
-    double tau[SZ(LD_K)], tol;
-    /* Newton's reference: the last accepted state and its q̇ */
-    double t_ref, q_ref[LD_N], qd_ref[LD_N];
-    /* the last evaluation, reused when its state is accepted (the FSAL stage) */
-    double q[LD_N], u[LD_N], qd[LD_N], growth;
-    long nfev;
-} ld_rhs_t;
+#define LD_WINDOW 30.0              /* see ld_rhs_t.window */
 
-/* Full q, u from y (Newton, then eq. 12) and dy/dt; LD_NEWTON / LD_SINGULAR off the reachable set. */
+/* dy/dt at (t, y) for the integrator, and c->q, c->u, c->qd of that state.  Evaluated in double;
+ * where Ĵ's rows have shrunk apart past c->window (a singular position is near) the evaluation is
+ * repeated in long double from the double answer, since there rounding is amplified like
+ * 1 / distance³ (the A02 N four-bar: u̇ wrong by 1e-5 relative 3e-4 rad from the flat position)
+ * and a stage that lands there spoils the step without the error estimate noticing. */
 static int rhs(ld_rhs_t *c, double t, const double *y, double *dy)
 {
-    double J[SZ(LD_M * LD_N)], w[SZ(LD_M)], V[LD_N * LD_N], wk[LD_N], X[SZ(LD_M * (LD_P + 1))];
-    double B[SZ(LD_N * LD_P)], d[LD_N], ud[LD_N], res, g = 0.0;
+    double g = 0.0, shrink = 1.0;
     c->nfev++;
     for (int i = 0; i < LD_N; i++) c->q[i] = c->q_ref[i] + (t - c->t_ref) * c->qd_ref[i];
-    for (int j = 0; j < LD_NQ; j++) c->q[c->ind_q[j]] = y[j];
-    if (LD_MH && newton(c->q, t, c->dep_q, c->tol, 20, &res)) return LD_NEWTON;
-    memset(d, 0, sizeof d);
-    if (LD_M) {
-        ld_velocity(c->q, t, J, w, V, wk);
-        if (eliminate(LD_M, J, w, c->ind_u, c->dep_u, X, &g, NULL)) return LD_SINGULAR;
+    const int code = evaluate(c, t, y, c->q, c->u, c->qd, dy, &g, &shrink);
+    if (!(c->window > 0.0)) c->window = LD_WINDOW * shrink;
+    if (!code && shrink > c->window) {
+        long double q[LD_N], u[LD_N], qd[LD_N], yx[SZ(NY)], dyx[SZ(NY)];
+        for (int i = 0; i < LD_N; i++) q[i] = c->q[i];
+        for (int i = 0; i < NY; i++) yx[i] = y[i];
+        if (!evaluate_x(c, t, yx, q, u, qd, dyx, &g, &shrink)) {
+            c->nfev_x++;
+            for (int i = 0; i < LD_N; i++) { c->q[i] = (double)q[i]; c->u[i] = (double)u[i]; c->qd[i] = (double)qd[i]; }
+            for (int i = 0; i < NY; i++) dy[i] = (double)dyx[i];
+        }
     }
-    spread(X, c->ind_u, c->dep_u, B, d);
-    for (int i = 0; i < LD_N; i++) {
-        double v = d[i];
-        for (int j = 0; j < LD_P; j++) v += B[i * LD_P + j] * y[LD_NQ + j];
-        c->u[i] = v;
-    }
-    if (accelerations(c->q, c->u, t, c->tau, c->ind_u, c->dep_u, B, c->qd, ud)) return LD_SINGULAR;
     c->growth = g;
-    for (int j = 0; j < LD_NQ; j++) dy[j] = c->qd[c->ind_q[j]];
-    for (int j = 0; j < LD_P; j++) dy[LD_NQ + j] = ud[c->ind_u[j]];
-    return LD_OK;
+    return code;
 }
 
 /* Growth of the coordinate partition (∂f/∂q split by ind_q/dep_q) at c->q. */
@@ -351,7 +140,6 @@ static double coordinate_growth(ld_rhs_t *c, double t)
     return eliminate(LD_MH, Phi, NULL, c->ind_q, c->dep_q, X, &g, NULL) ? INFINITY : g;
 }
 
-#define NY (LD_NQ + LD_P)
 #define STAGES 12
 
 typedef struct {

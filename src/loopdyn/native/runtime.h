@@ -1,0 +1,38 @@
+/* loopdyn native runtime: coordinate partitioning, eq. (20), eq. (19) and DOP853.
+ *
+ * The generated source is: this header; then twice, once in double and once in long double,
+ * the generated groups (ld_position, ld_velocity, ld_bias, ld_dynamics) and the numeric chain
+ * (chain.c); then the DOP853 tables (DOP_A, DOP_B, DOP_C, DOP_E3, DOP_E5, taken from SciPy when
+ * the source is generated, so this integrator and the reference path step alike) and the
+ * drivers (runtime.c).  All matrices are row-major; index arrays name the independent ("ind")
+ * and dependent ("dep") columns.  Every function returns 0 on success and a positive code
+ * otherwise (see LD_* below).
+ */
+#define LD_P (LD_N - LD_M)          /* independent speeds */
+#define LD_NQ (LD_N - LD_MH)        /* independent coordinates */
+#define NY (LD_NQ + LD_P)           /* the integrated state [q_ind, u_ind] */
+#define SZ(x) ((x) > 0 ? (x) : 1)   /* C has no zero-length arrays */
+
+/* the small dense kernels, unrolled (GCC); the generated groups stay at the build's -O2 */
+#if defined(__GNUC__) && !defined(__clang__)
+#define LD_KERNEL __attribute__((optimize("O3")))
+#else
+#define LD_KERNEL
+#endif
+
+enum { LD_OK = 0, LD_FAILED = 1, LD_CONDITION = 2, LD_FULL = 3, LD_SINGULAR = 4, LD_NEWTON = 5 };
+
+/* The right-hand side of one partition for the direct dynamics. */
+typedef struct {
+    /* partition */
+    int ind_q[SZ(LD_NQ)], dep_q[SZ(LD_MH)], ind_u[SZ(LD_P)], dep_u[SZ(LD_M)];
+    double tau[SZ(LD_K)], tol;
+    /* Newton's reference: the last accepted state and its q̇ */
+    double t_ref, q_ref[LD_N], qd_ref[LD_N];
+    /* the last evaluation, reused when its state is accepted (the FSAL stage) */
+    double q[LD_N], u[LD_N], qd[LD_N], growth;
+    /* the spread of Ĵ's row sizes beyond which an evaluation is repeated in long double
+     * (0: LD_WINDOW times its value at the partition's first evaluation) */
+    double window;
+    long nfev, nfev_x;               /* evaluations, and those repeated in long double */
+} ld_rhs_t;
