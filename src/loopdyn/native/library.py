@@ -91,7 +91,7 @@ class Library:
             ("ind_q", ctypes.c_int * _sz(self.nq)), ("dep_q", ctypes.c_int * _sz(mh)),
             ("ind_u", ctypes.c_int * _sz(self.p)), ("dep_u", ctypes.c_int * _sz(m)),
             ("tau", dbl * _sz(k)), ("tol", dbl), ("t_ref", dbl), ("q_ref", dbl * n), ("qd_ref", dbl * n),
-            ("q", dbl * n), ("u", dbl * n), ("qd", dbl * n), ("growth", dbl), ("window", dbl),
+            ("q", dbl * n), ("u", dbl * n), ("qd", dbl * n), ("growth", dbl), ("shrink0", dbl), ("near", i32),
             ("nfev", ctypes.c_long), ("nfev_x", ctypes.c_long)]})
         ny = self.nq + self.p
         self.Sim = type("Sim", (ctypes.Structure,), {"_fields_": [

@@ -103,21 +103,28 @@ int ld_inverse_kinematics(int N, const double *t, const double *qi, const double
 }
 
 /* --- direct dynamics: DOP853 on y = [q_ind, u_ind] of one partition ----------------------------- */
-#define LD_WINDOW 30.0              /* see ld_rhs_t.window */
+/* Ĵ's row sizes spread this much more than at the partition's start: evaluate in long double */
+#define LD_WINDOW 30.0
+/* ... and this much more: a singular position within ~1e-3 of the partition's scale, where even
+ * long double leaves noise, so the step is moved (see ld_simulate) */
+#define LD_NEAR 1000.0
+#define LD_NUDGES 2
 
 /* dy/dt at (t, y) for the integrator, and c->q, c->u, c->qd of that state.  Evaluated in double;
  * where Ĵ's rows have shrunk apart past c->window (a singular position is near) the evaluation is
  * repeated in long double from the double answer, since there rounding is amplified like
  * 1 / distance³ (the A02 N four-bar: u̇ wrong by 1e-5 relative 3e-4 rad from the flat position)
- * and a stage that lands there spoils the step without the error estimate noticing. */
+ * and a stage that lands there spoils the step without the error estimate noticing.
+ * c->shrink0 is the partition's reference spread, c->near flags a stage within LD_NEAR of it. */
 static int rhs(ld_rhs_t *c, double t, const double *y, double *dy)
 {
     double g = 0.0, shrink = 1.0;
     c->nfev++;
     for (int i = 0; i < LD_N; i++) c->q[i] = c->q_ref[i] + (t - c->t_ref) * c->qd_ref[i];
     const int code = evaluate(c, t, y, c->q, c->u, c->qd, dy, &g, &shrink);
-    if (!(c->window > 0.0)) c->window = LD_WINDOW * shrink;
-    if (!code && shrink > c->window) {
+    if (!(c->shrink0 > 0.0)) c->shrink0 = shrink;
+    c->near = shrink > LD_NEAR * c->shrink0;
+    if (!code && shrink > LD_WINDOW * c->shrink0) {
         long double q[LD_N], u[LD_N], qd[LD_N], yx[SZ(NY)], dyx[SZ(NY)];
         for (int i = 0; i < LD_N; i++) q[i] = c->q[i];
         for (int i = 0; i < NY; i++) yx[i] = y[i];
@@ -205,13 +212,13 @@ int ld_simulate(ld_rhs_t *c, ld_sim_t *s)
         const double min_step = 10.0 * fabs(nextafter(s->t, INFINITY) - s->t);
         double h_abs = fmin(s->h_abs, s->max_step), err = 0.0;
         h_abs = h_abs < min_step ? min_step : h_abs;
-        int rejected = 0;
+        int rejected = 0, nudges = 0;
         for (;;) {
             if (h_abs < min_step) return LD_FAILED;
             double t_new = s->t + h_abs;
             if (t_new > t_stop) t_new = t_stop;
             const double h = t_new - s->t;
-            int bad = 0;
+            int bad = 0, near = 0;
             h_abs = fabs(h);            /* as SciPy: the factor applies to the step taken */
             memcpy(K[0], s->f, sizeof(double) * NY);
             for (int st = 1; st < STAGES && !bad; st++) {
@@ -221,6 +228,7 @@ int ld_simulate(ld_rhs_t *c, ld_sim_t *s)
                     yt[i] = s->y[i] + h * v;
                 }
                 bad = rhs(c, s->t + DOP_C[st] * h, yt, K[st]);
+                near |= c->near;
             }
             if (!bad) {
                 for (int i = 0; i < NY; i++) {
@@ -229,6 +237,7 @@ int ld_simulate(ld_rhs_t *c, ld_sim_t *s)
                     yn[i] = s->y[i] + h * v;
                 }
                 bad = rhs(c, t_new, yn, K[STAGES]);
+                near |= c->near;
             }
             if (!bad) {     /* DOP853's error estimate, blending its 5th- and 3rd-order embedded pairs */
                 double e5 = 0.0, e3 = 0.0;
@@ -240,6 +249,13 @@ int ld_simulate(ld_rhs_t *c, ld_sim_t *s)
                     e3 += (a3 / scale[i]) * (a3 / scale[i]);
                 }
                 err = (e5 == 0.0 && e3 == 0.0) ? 0.0 : fabs(h) * e5 / sqrt((e5 + 0.01 * e3) * NY);
+            }
+            if (!bad && near && nudges < LD_NUDGES) {
+                /* a stage within a hair of a singular position: the same step a tenth shorter
+                 * moves every stage away from it (the error estimate would not see the noise) */
+                nudges++;
+                h_abs *= 0.9;
+                continue;
             }
             if (!bad && err < 1.0) {
                 double factor = err == 0.0 ? 10.0 : fmin(10.0, 0.9 * pow(err, -1.0 / 8.0));

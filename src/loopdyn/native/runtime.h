@@ -31,8 +31,9 @@ typedef struct {
     double t_ref, q_ref[LD_N], qd_ref[LD_N];
     /* the last evaluation, reused when its state is accepted (the FSAL stage) */
     double q[LD_N], u[LD_N], qd[LD_N], growth;
-    /* the spread of Ĵ's row sizes beyond which an evaluation is repeated in long double
-     * (0: LD_WINDOW times its value at the partition's first evaluation) */
-    double window;
+    /* the spread of Ĵ's row sizes at the partition's first evaluation (0: not yet), and whether
+     * the last evaluation found it LD_NEAR times that (a singular position within a hair) */
+    double shrink0;
+    int near;
     long nfev, nfev_x;               /* evaluations, and those repeated in long double */
 } ld_rhs_t;
