@@ -34,8 +34,10 @@ def rows_four_bar(N, t_end):
     for k, t in enumerate(times):
         for i, name in enumerate(("x", "y", "vx", "vy")):
             yield f"A02 N={N} {name}({t:g} s)", v.FOUR_BAR[N][t][i], b0[k, i]
+    r = v.simulate_four_bar(N, t_end, t_eval=False)[1]          # the energy at every step
     E = sum(model.energy(r.q, r.u)[:2])
     yield f"A02 N={N} max |E - E0| [J]", 0.0, np.abs(E - E[0]).max()
+    yield f"A02 N={N} max |f(q)| [m]", 0.0, r.max_residual
 
 
 def rows_rrr3():

@@ -91,18 +91,26 @@ def test_native_can_be_refused(monkeypatch):
     assert ld.simulate(model, (0, 0.1), [1.0, 0.0]).success       # 'auto' falls back to NumPy
 
 
-def test_auto_backend_hands_over_when_the_compiled_run_fails():
-    """The A02 four-bar at the default tolerance: the compiled loop cannot get across the flat
-    position at 2.66 s on this rounding, and 'auto' lets the reference path carry on from the
-    last output sample; the result still meets the benchmark's reference."""
+def test_auto_backend_hands_over_when_the_compiled_run_fails(monkeypatch):
+    """A compiled run that fails (here made to fail at t = 2 s) is carried on by the reference
+    path from its last output sample, and the result still meets the A02 reference at 5 s."""
     model = ld.compile(ld.derive(ld.examples.n_four_bar(2)))
+    lib = native(model)
+    real = lib.simulate
+
+    def fails_at_2s(rhs, sim):
+        if sim.t >= 2.0:
+            return "failed"
+        sim.t_end = min(sim.t_end, 2.0)
+        return real(rhs, sim)
+
+    monkeypatch.setattr(lib, "simulate", fails_at_2s)
     u0 = np.zeros(model.n)
     u0[:3] = -1.0
-    native_only = ld.simulate(model, (0, 5), model.guess, u0, t_eval=[0.0, 1.0, 2.0, 5.0], backend="native")
     auto = ld.simulate(model, (0, 5), model.guess, u0, t_eval=[0.0, 1.0, 2.0, 5.0])
-    if native_only.success:
-        pytest.skip("the compiled run crossed on this machine's rounding: nothing to hand over")
-    assert auto.success and "reference path went on" in auto.message
+    assert auto.success and "reference path went on from t = 2 s" in auto.message, auto.message
+    alone = ld.simulate(model, (0, 5), model.guess, u0, backend="native")     # reports the failure
+    assert alone.status == "failed" and alone.t[-1] == 2.0
     phi, w = auto.q[-1, 0], auto.u[-1, 0]
     b0 = np.array([np.cos(phi), np.sin(phi), -np.sin(phi) * w, np.cos(phi) * w])
     assert np.abs(b0 - [-0.811310461, -0.584615545, -3.569117397, 4.953105171]).max() < 1e-5

@@ -51,26 +51,26 @@ def four_bar_b0(r):
     return np.stack([np.cos(phi), np.sin(phi), -np.sin(phi) * w, np.cos(phi) * w], axis=1)
 
 
-def simulate_four_bar(N, t_end):
+def simulate_four_bar(N, t_end, t_eval=True, backend="auto"):
     model = ld.compile(ld.derive(n_four_bar(N)))
     u0 = np.zeros(model.n)
     u0[:N + 1] = -1.0                          # every crank at -1 rad/s: B0 moves at (+1, 0) m/s
     times = [t for t in FOUR_BAR[N] if t <= t_end]
-    # the reference path: crossing the flat position on one partition succeeds or fails with the
-    # rounding of each evaluation, and this is the run the issue's closing note measures
-    return model, ld.simulate(model, (0, t_end), model.guess, u0, t_eval=[0.0] + times, backend="python"), times
+    r = ld.simulate(model, (0, t_end), model.guess, u0, t_eval=[0.0] + times if t_eval else None, backend=backend)
+    return model, r, times
 
 
 def test_four_bar_a02_n2():
     model, r, times = simulate_four_bar(2, 10.0)
-    assert r.success, r.message
+    # the compiled run crosses the flat position itself (no hand-over to the reference path)
+    assert r.success and "reference path" not in r.message, r.message
     err = np.abs(four_bar_b0(r)[1:] - np.array([FOUR_BAR[2][t] for t in times])).max(axis=1)
-    # the issue asks 1e-6 at every time; loopdyn reaches it at t = 1, 2 s, and about 3e-6 (in vx)
-    # after the later crossings of the singular position (see the issue's closing note)
-    assert err[:2].max() < 1e-6 and err.max() < 5e-6
+    assert err.max() < 1e-6
+    assert r.max_residual < 1e-9
+    model, r, _ = simulate_four_bar(2, 10.0, t_eval=False)        # every step: 10 crossings
+    assert r.success and "reference path" not in r.message, r.message
     E = sum(model.energy(r.q, r.u)[:2])
     assert np.abs(E - E[0]).max() < 1e-6
-    assert r.max_residual < 1e-9
 
 
 def test_four_bar_a02_n40_scale():
