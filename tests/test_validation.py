@@ -60,14 +60,15 @@ def simulate_four_bar(N, t_end, t_eval=True, backend="auto"):
     return model, r, times
 
 
-def test_four_bar_a02_n2():
-    model, r, times = simulate_four_bar(2, 10.0)
+@pytest.mark.parametrize("backend", ["auto", "python"])
+def test_four_bar_a02_n2(backend):
+    model, r, times = simulate_four_bar(2, 10.0, backend=backend)
     # the compiled run crosses the flat position itself (no hand-over to the reference path)
     assert r.success and "reference path" not in r.message, r.message
     err = np.abs(four_bar_b0(r)[1:] - np.array([FOUR_BAR[2][t] for t in times])).max(axis=1)
     assert err.max() < 1e-6
     assert r.max_residual < 1e-9
-    model, r, _ = simulate_four_bar(2, 10.0, t_eval=False)        # every step: 10 crossings
+    model, r, _ = simulate_four_bar(2, 10.0, t_eval=False, backend=backend)    # every step: 10 crossings
     assert r.success and "reference path" not in r.message, r.message
     E = sum(model.energy(r.q, r.u)[:2])
     assert np.abs(E - E[0]).max() < 1e-6

@@ -99,7 +99,7 @@ def _python_sources(name: str, g: _Reduced, args: dict) -> tuple[str, str]:
     printing of each expression.  ``args``: argument name -> the SymPy symbols it unpacks to
     (``t`` maps to one symbol)."""
     body = [f"    {sym} = {e}" for sym, e in g.repl]
-    body += [f"    _o{k} = np.zeros(_shape + {shape!r})" for k, shape in enumerate(g.shapes)]
+    body += [f"    _o{k} = np.zeros(_shape + {shape!r}, _dtype)" for k, shape in enumerate(g.shapes)]
     ret = "    return " + ", ".join(f"_o{k}" for k in range(len(g.shapes))) + ("," if len(g.shapes) == 1 else "")
     first = next((a for a, syms in args.items() if a != "t" and syms), None)
 
@@ -112,8 +112,9 @@ def _python_sources(name: str, g: _Reduced, args: dict) -> tuple[str, str]:
                 lines += [f"    {s} = {arg}[..., {i}]" for i, s in enumerate(syms)]
             elif syms:
                 lines.append(f"    {', '.join(map(str, syms))}{',' if len(syms) == 1 else ''} = {arg}")
-        lines.append(f"    _shape = np.broadcast_shapes({first}.shape[:-1], np.shape(t))" if batched and first
-                     else "    _shape = ()")
+        # the batched outputs take the arguments' dtype: np.longdouble near singular positions
+        lines += ([f"    _shape = np.broadcast_shapes({first}.shape[:-1], np.shape(t))", f"    _dtype = {first}.dtype"]
+                  if batched and first else ["    _shape = ()", "    _dtype = float"])
         lines += body
         for (k, idx), value in zip(g.where, g.reduced):
             key = ", ".join((["..."] if batched else []) + idx) or "..."
@@ -280,6 +281,12 @@ class NumericModel:
     def dynamics(self, q, u, t=0.0):
         """``M`` (…, n, n), ``h`` (…, n), ``Q`` (…, n, k), ``J``, ``bias``, ``V``, ``wk`` in one call."""
         return self._call("dynamics", q, u, t)
+
+    def extended(self, group: str, q, u=None, t=0.0):
+        """A group at one state in extended precision: ``q``, ``u`` (n,) and the outputs are
+        ``np.longdouble`` (a 64-bit mantissa on x86; used near singular positions)."""
+        args = (np.asarray(q, dtype=np.longdouble),) + (() if u is None else (np.asarray(u, dtype=np.longdouble),))
+        return self._groups[group].batched(*args, np.longdouble(t))
 
     def energy(self, q, u, t=0.0):
         """Kinetic ``½ uᵀ M u``, potential ``U`` [J] and dissipated power [W], each (…)."""

@@ -2,19 +2,21 @@
 
 The key is a hash of the mechanism's model-file data (which describes it completely: the
 tests check that ``load(save(m))`` derives the same equations; hashed as JSON, which is
-quicker to write than YAML), the parameter overrides and the loopdyn version, so a changed
-model or a new release never reads a stale entry.  Entries
+quicker to write than YAML), the parameter overrides, the loopdyn version and a digest of the code generator and C runtime,
+so a changed model or another build of loopdyn never reads a stale entry.  Entries
 are pickles of :class:`~loopdyn.NumericModel` (the generated sources, rebuilt on load) that
 loopdyn itself wrote under ``$LOOPDYN_CACHE`` (default ``~/.cache/loopdyn``); a damaged
 entry is derived again.
 """
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import os
 import pickle
 import sys
+from importlib import resources
 from pathlib import Path
 
 from .modelfile import to_data
@@ -26,9 +28,18 @@ def cache_dir() -> Path:
 
 def key(mechanism, params=None) -> str:
     from .. import __version__
-    text = "\n".join([__version__, sys.version, json.dumps(to_data(mechanism), default=str),
+    text = "\n".join([__version__, _generator(), sys.version, json.dumps(to_data(mechanism), default=str),
                       repr(sorted((params or {}).items()))])
     return hashlib.sha256(text.encode()).hexdigest()[:32]
+
+
+@functools.lru_cache(maxsize=None)
+def _generator() -> str:
+    """A digest of the code generator and the C runtime a cached model carries: a model cached by
+    another build of loopdyn (same version number, other runtime) is not reused."""
+    root = resources.files("loopdyn")
+    names = ("compile.py", "native/codegen.py", "native/runtime.h", "native/chain.c", "native/runtime.c")
+    return hashlib.sha256(b"".join(root.joinpath(n).read_bytes() for n in names)).hexdigest()
 
 
 def cached_model(mechanism, params=None, progress=None, directory=None):

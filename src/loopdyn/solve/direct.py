@@ -28,6 +28,7 @@ from scipy.integrate import BDF, DOP853, LSODA, RK23, RK45, Radau
 
 from ..errors import LoopdynError, SingularConfigurationError
 from ..native.library import native
+from . import extended
 from .assembly import assemble, newton
 from .partition import (best_dependent, choose_independent, complement, conditioning, partition,
                         resolve_indices)
@@ -65,7 +66,8 @@ class _Partitioned:
         self.model, self.tau, self.tol = model, tau, tol
         self.ind_q, self.ind_u = ind_q, ind_u
         self.dep_q = complement(model.n, ind_q)
-        self.nfev = 0
+        self.nfev = self.nfev_x = 0
+        self.spread0 = None
         self.accept(t, np.array(q, dtype=float), np.zeros(model.n))
 
     def accept(self, t, q, qd):
@@ -88,11 +90,27 @@ class _Partitioned:
         u = P.B @ y[nq:] + P.d
         return q, u, P
 
+    def evaluate(self, t, y):
+        """``q, u, q̇, u̇`` (n,) at ``(t, y)``; repeated in long double where ``Ĵ``'s rows have
+        spread apart (a singular position is near: see :mod:`loopdyn.solve.extended`)."""
+        q, u, P = self.state(t, y)
+        qd, ud = _accelerations(self.model, q, u, self.tau(t, q, u), t, P.B)
+        spread = extended.row_spread(self.model.velocity(q, t)[0]) if self.model.m else 1.0
+        self.spread0 = self.spread0 or spread
+        if spread > extended.WINDOW * self.spread0:
+            try:
+                qx, ux, Bx = extended.state(self.model, q, y, self.ind_q, self.ind_u, t, self.tol)
+                qdx, udx = _accelerations(self.model, qx, ux, self.tau(t, q, u), t, Bx, precise=True)
+                q, u, qd, ud = (np.asarray(a, dtype=float) for a in (qx, ux, qdx, udx))
+                self.nfev_x += 1
+            except (np.linalg.LinAlgError, SingularConfigurationError):
+                pass                                # keep the double answer
+        return q, u, qd, ud
+
     def __call__(self, t, y):
         self.nfev += 1
         try:
-            q, u, P = self.state(t, y)
-            qd, ud = _accelerations(self.model, q, u, self.tau(t, q, u), t, P.B)
+            q, u, qd, ud = self.evaluate(t, y)
         except SingularConfigurationError:
             # a trial stage off the reachable set: NaN makes the integrator reject the step and
             # shrink it; a real singularity is caught at the accepted states
@@ -110,20 +128,20 @@ class _Partitioned:
         if last is not None and last[0] == t and np.array_equal(last[1], y):
             q, u, qd = last[2:]
         else:
-            q, u, P = self.state(t, y)
-            qd = _accelerations(self.model, q, u, self.tau(t, q, u), t, P.B)[0]
+            q, u, qd = self.evaluate(t, y)[:3]
         self.accept(t, q, qd)
         return q, u
 
 
-def _accelerations(model, q, u, tau, t, B):
-    """``q̇ = V u + w`` and ``u̇`` from the stacked system of eq. (20), for one state."""
-    M, h, Q, J, bias, V, wk = model.dynamics(q, u, t)
+def _accelerations(model, q, u, tau, t, B, precise=False):
+    """``q̇ = V u + w`` and ``u̇`` from the stacked system of eq. (20), for one state;
+    ``precise``: in long double (``q``, ``u``, ``B`` long double)."""
+    M, h, Q, J, bias, V, wk = model.extended("dynamics", q, u, t) if precise else model.dynamics(q, u, t)
     BT = B.T
     A = np.vstack([BT @ M, J])                                     # eq. (20)
     b = np.concatenate([BT @ (Q @ tau - h), -bias])
     try:
-        ud = np.linalg.solve(A, b)
+        ud = (extended.solve if precise else np.linalg.solve)(A, b)
     except np.linalg.LinAlgError:
         raise SingularConfigurationError("[BᵀM; J] (eq. 20)", np.inf, q, t=t, names=model.coordinate_names) from None
     return V @ u + wk, ud
