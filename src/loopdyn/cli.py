@@ -274,6 +274,8 @@ def cmd_simulate(args) -> int:
     T, U, P = model.energy(res.q, res.u, res.t)
     print(f"simulation of {mech.name}: {res.status} ({res.message}); {len(res.t)} samples to t = "
           f"{res.t[-1]:.6g} s, {res.nfev} evaluations, max |f(q)| = {res.max_residual:.1e}")
+    if res.nfev_extended:
+        print(f"  {res.nfev_extended} evaluations near singular positions repeated in long double")
     print(f"  energy T + U: {T[0] + U[0]:.9g} J -> {T[-1] + U[-1]:.9g} J; partitions: "
           + "; ".join(f"t={t:.3g} s: {', '.join(n)}" for t, n in res.partitions[:5])
           + (f" … ({len(res.partitions)} in all)" if len(res.partitions) > 5 else ""))

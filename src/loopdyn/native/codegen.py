@@ -29,7 +29,7 @@ def c_function(name: str, g, args: dict) -> str:
         return None
     params = [f"const real *{a}" for a in args if a != "t"] + ["real t"]
     params += [f"real *o{k}" for k in range(len(g.shapes))]
-    lines = [f"static void R(ld_{name})({', '.join(params)})", "{"]
+    lines = [f"LD_GROUP static void R(ld_{name})({', '.join(params)})", "{"]
     for arg, syms in args.items():
         lines += ([f"    const real {syms[0]} = t;"] if arg == "t"
                   else [f"    const real {s} = {arg}[{i}];" for i, s in enumerate(syms)])
@@ -53,9 +53,11 @@ def c_source(model, functions: list) -> str | None:
             f"#define LD_N {model.n}", f"#define LD_M {model.m}", f"#define LD_MH {model.m_h}",
             f"#define LD_K {model.k}", _text("runtime.h")]
     chain = _text("chain.c")
-    for real, name, eps in (("double", "name", "DBL_EPSILON"), ("long double", "name##_x", "LDBL_EPSILON")):
-        head += [f"#define real {real}", f"#define R(name) {name}", f"#define REAL_EPSILON {eps}", *functions, chain,
-                 "#undef real", "#undef R", "#undef REAL_EPSILON"]
+    for real, name, eps, group in (("double", "name", "DBL_EPSILON", ""),
+                                   ("long double", "name##_x", "LDBL_EPSILON", "LD_SELDOM")):
+        head += [f"#define real {real}", f"#define R(name) {name}", f"#define REAL_EPSILON {eps}",
+                 f"#define LD_GROUP {group}", *functions, chain, "#undef real", "#undef R", "#undef REAL_EPSILON",
+                 "#undef LD_GROUP"]
     return "\n".join(head + _dop853_tables()) + "\n" + _text("runtime.c")
 
 

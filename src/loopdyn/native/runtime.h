@@ -13,11 +13,15 @@
 #define NY (LD_NQ + LD_P)           /* the integrated state [q_ind, u_ind] */
 #define SZ(x) ((x) > 0 ? (x) : 1)   /* C has no zero-length arrays */
 
-/* the small dense kernels, unrolled (GCC); the generated groups stay at the build's -O2 */
+/* the small dense kernels, unrolled (GCC); the generated groups stay at the build's -O2, and
+ * their long double copies, evaluated only near singular positions, are built unoptimised
+ * (the N = 40 four-bar builds in 3.0 s instead of 5.6 s) */
 #if defined(__GNUC__) && !defined(__clang__)
 #define LD_KERNEL __attribute__((optimize("O3")))
+#define LD_SELDOM __attribute__((optimize("O0")))
 #else
 #define LD_KERNEL
+#define LD_SELDOM
 #endif
 
 enum { LD_OK = 0, LD_FAILED = 1, LD_CONDITION = 2, LD_FULL = 3, LD_SINGULAR = 4, LD_NEWTON = 5 };

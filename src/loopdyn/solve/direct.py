@@ -17,6 +17,11 @@ Newton and eq. (20) in compiled code (SciPy's coefficients and step control; out
 hit by shortening a step instead of by dense output) and returns to Python only to re-choose a
 partition (when the growth ``max |Ĵ⁻¹ J_I|`` of either partition passes the limit), to empty
 its output buffer, at progress marks and at the end.
+
+Near a singular position (where ``Ĵ``'s rows vanish together and rounding is amplified by each
+of Newton, eq. 12 and eq. 20) both paths repeat an evaluation in long double
+(:mod:`loopdyn.solve.extended`), and the compiled one also moves a step whose stage lands within
+a hair of it; the README's "How direct dynamics keeps the constraints" tells the whole story.
 """
 from __future__ import annotations
 
@@ -53,6 +58,7 @@ class SimulationResult:
     nfev: int
     partitions: tuple           # (time, independent coordinate names) each time the partition changed
     max_residual: float         # max |f(q)| over the output samples
+    nfev_extended: int = 0      # evaluations repeated in long double near singular positions
 
     @property
     def success(self) -> bool:
@@ -280,7 +286,7 @@ def simulate(model, t_span, q0, u0=None, tau=None, t_eval=None, method="DOP853",
     tau_arr = np.array([fun_tau(*row) for row in zip(t_arr, q_arr, u_arr)]).reshape(len(t_arr), model.k)
     res = float(np.abs(model.position(q_arr, t_arr)[0]).max()) if model.m_h and len(t_arr) else 0.0
     return SimulationResult(t_arr, q_arr, u_arr, tau_arr, tuple(model.coordinate_names), tuple(model.input_names),
-                            status, message, nfev, tuple(partitions), res)
+                            status, message, int(nfev[0]), tuple(partitions), res, int(nfev[1]))
 
 
 def _backend(model, backend, tau, method):
@@ -327,7 +333,7 @@ def _tolerance(q):
 def _run_python(lib, model, span, q, u, chosen, fun_tau, rec, opts, report):
     """The reference path: SciPy's solver classes stepped from Python, one partition a segment."""
     (t, t1), (ind_q, ind_u, kappa) = span, chosen
-    nfev, partitions = 0, []
+    nfev, partitions = np.zeros(2, int), []          # evaluations, and those in long double
     status, message = "finished", "reached the end of the interval"
     while t < t1:
         if kappa > 1e8:
@@ -343,7 +349,7 @@ def _run_python(lib, model, span, q, u, chosen, fun_tau, rec, opts, report):
             status, message = "singular", f"stopped at a singular configuration: {exc}"
         except LoopdynError as exc:
             status, message = "failed", str(exc)
-        nfev += rhs.nfev
+        nfev += (rhs.nfev, rhs.nfev_x)
         if status != "repartition":
             break
         t = solver.t
@@ -359,7 +365,7 @@ def _run_native(lib, model, span, q, u, chosen, fun_tau, rec, opts, report):
     sim = lib.Sim(t=t, t_end=min(report.stop, t1), rtol=opts["rtol"], atol=opts["atol"],
                   max_step=opts["max_step"], **out.fields())
     tau = fun_tau(t, q, u)
-    nfev, partitions, ctx = 0, [], None
+    nfev, partitions, ctx = np.zeros(2, int), [], None      # evaluations, and those in long double
     while True:
         if ctx is None:
             if kappa > 1e8:
@@ -378,13 +384,13 @@ def _run_native(lib, model, span, q, u, chosen, fun_tau, rec, opts, report):
             q, u = np.array(ctx.q_ref), np.array(ctx.u)
             best = _choose(model, q, sim.t)
             if best[2] < _kappa(model, q, sim.t, ind_q, ind_u) / 2:
-                nfev += ctx.nfev
+                nfev += (ctx.nfev, ctx.nfev_x)
                 (ind_q, ind_u, kappa), ctx = best, None
             else:
                 sim.limit = 4 * sim.growth      # a singular position: step across on this partition
             continue
         if code != "full":
-            nfev += ctx.nfev
+            nfev += (ctx.nfev, ctx.nfev_x)
             return (*_native_status(code, sim.t), nfev, partitions)
 
 
