@@ -14,7 +14,6 @@ import numpy as np
 
 X = np.longdouble
 WINDOW = 30.0        # row-size spread, relative to the partition's start, beyond which to repeat
-NEAR = 1000.0        # ... beyond which a step is moved away (the compiled path; see runtime.c)
 
 
 def row_spread(J) -> float:
@@ -45,7 +44,7 @@ def solve(A, b):
 def _scaled(A):
     """``A`` with each row divided by its largest entry, and the factors (as in the runtime)."""
     size = np.abs(A).max(axis=1)
-    sc = np.where(size > 0, 1 / np.where(size > 0, size, 1), 1).astype(A.dtype)
+    sc = 1 / np.where(size > 0, size, 1)
     return A * sc[:, None], sc
 
 
@@ -55,13 +54,18 @@ def state(model, q, y, ind_q, ind_u, t, tol):
     q = np.asarray(q, dtype=X).copy()
     nq, dep_q = len(ind_q), np.setdiff1d(np.arange(model.n), ind_q)
     q[ind_q] = np.asarray(y[:nq], dtype=X)
-    tol_x = tol * float(np.finfo(X).eps / np.finfo(float).eps)
+    tol_x, last = tol * float(np.finfo(X).eps / np.finfo(float).eps), np.inf
     for _ in range(20 if model.m_h else 0):
+        # near a singular position |f| is small long before q is (f grows like distance times
+        # the error): Newton goes on until its step is below tol_x or stops shrinking (rounding)
         f, Phi = model.extended("position", q, t=t)
-        if np.abs(f).max() <= tol_x:
-            break
         A, sc = _scaled(Phi)
-        q[dep_q] -= solve(A[:, dep_q], f * sc)
+        step = solve(A[:, dep_q], f * sc)
+        q[dep_q] -= step
+        size = float(np.abs(step).max())
+        if size <= tol_x or size > 0.5 * last:
+            break
+        last = size
     ind_u = np.asarray(ind_u)
     dep_u = np.setdiff1d(np.arange(model.n), ind_u)
     B, d = np.zeros((model.n, len(ind_u)), X), np.zeros(model.n, X)
