@@ -28,16 +28,17 @@ def rows_pendulum():
     yield "A01 pendulum max |f(q)| [m^2]", 0.0, r.max_residual
 
 
-def rows_four_bar(N, t_end):
-    model, r, times = v.simulate_four_bar(N, t_end)
+def rows_four_bar(N, t_end, backend="auto"):
+    model, r, times = v.simulate_four_bar(N, t_end, backend=backend)
     b0 = v.four_bar_b0(r)[1:]
+    tag = f"A02 N={N}" + (" ref." if backend == "python" else "")
     for k, t in enumerate(times):
         for i, name in enumerate(("x", "y", "vx", "vy")):
-            yield f"A02 N={N} {name}({t:g} s)", v.FOUR_BAR[N][t][i], b0[k, i]
-    r = v.simulate_four_bar(N, t_end, t_eval=False)[1]          # the energy at every step
+            yield f"{tag} {name}({t:g} s)", v.FOUR_BAR[N][t][i], b0[k, i]
+    r = v.simulate_four_bar(N, t_end, t_eval=False, backend=backend, model=model)[1]   # energy at every step
     E = sum(model.energy(r.q, r.u)[:2])
-    yield f"A02 N={N} max |E - E0| [J]", 0.0, np.abs(E - E[0]).max()
-    yield f"A02 N={N} max |f(q)| [m]", 0.0, r.max_residual
+    yield f"{tag} max |E - E0| [J]", 0.0, np.abs(E - E[0]).max()
+    yield f"{tag} max |f(q)| [m]", 0.0, r.max_residual
 
 
 def rows_rrr3():
@@ -71,6 +72,7 @@ def rows_quick_return():
 
 def main():
     problems = [("A01 pendulum, 100 s", rows_pendulum), ("A02 N = 2, 10 s", lambda: rows_four_bar(2, 10.0)),
+                ("A02 N = 2, 10 s, reference path", lambda: rows_four_bar(2, 10.0, "python")),
                 ("A02 N = 40, 5 s", lambda: rows_four_bar(40, 5.0)), ("3-RRR, 16 s", rows_rrr3),
                 ("quick-return, 16 s", rows_quick_return)]
     print(f"{'quantity':36s} {'reference':>16s} {'loopdyn':>20s} {'error':>10s}")
@@ -82,7 +84,7 @@ def main():
         walls.append((title, time.perf_counter() - t0))
     print("\nwall time (derive + compile + solve):")
     for title, wall in walls:
-        print(f"  {title:24s} {wall:7.1f} s")
+        print(f"  {title:34s} {wall:7.1f} s")
 
 
 if __name__ == "__main__":

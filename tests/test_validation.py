@@ -51,8 +51,8 @@ def four_bar_b0(r):
     return np.stack([np.cos(phi), np.sin(phi), -np.sin(phi) * w, np.cos(phi) * w], axis=1)
 
 
-def simulate_four_bar(N, t_end, t_eval=True, backend="auto"):
-    model = ld.compile(ld.derive(n_four_bar(N)))
+def simulate_four_bar(N, t_end, t_eval=True, backend="auto", model=None):
+    model = model or ld.compile(ld.derive(n_four_bar(N)))
     u0 = np.zeros(model.n)
     u0[:N + 1] = -1.0                          # every crank at -1 rad/s: B0 moves at (+1, 0) m/s
     times = [t for t in FOUR_BAR[N] if t <= t_end]
@@ -68,7 +68,7 @@ def test_four_bar_a02_n2(backend):
     err = np.abs(four_bar_b0(r)[1:] - np.array([FOUR_BAR[2][t] for t in times])).max(axis=1)
     assert err.max() < 1e-6
     assert r.max_residual < 1e-9
-    model, r, _ = simulate_four_bar(2, 10.0, t_eval=False, backend=backend)    # every step: 10 crossings
+    r = simulate_four_bar(2, 10.0, t_eval=False, backend=backend, model=model)[1]   # every step: 10 crossings
     assert r.success and "reference path" not in r.message, r.message
     E = sum(model.energy(r.q, r.u)[:2])
     assert np.abs(E - E[0]).max() < 1e-6
