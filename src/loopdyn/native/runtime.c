@@ -106,16 +106,16 @@ int ld_inverse_kinematics(int N, const double *t, const double *qi, const double
 /* Ĵ's row sizes spread this much more than at the partition's start: evaluate in long double */
 #define LD_WINDOW 30.0
 /* ... and this much more: a singular position within ~1e-3 of the partition's scale, where even
- * long double leaves noise, so the step is moved (see ld_simulate) */
+ * long double leaves noise, so the step is moved (at most LD_NUDGES times; see ld_simulate) */
 #define LD_NEAR 1000.0
 #define LD_NUDGES 2
 
 /* dy/dt at (t, y) for the integrator, and c->q, c->u, c->qd of that state.  Evaluated in double;
- * where Ĵ's rows have shrunk apart past c->window (a singular position is near) the evaluation is
- * repeated in long double from the double answer, since there rounding is amplified like
- * 1 / distance³ (the A02 N four-bar: u̇ wrong by 1e-5 relative 3e-4 rad from the flat position)
- * and a stage that lands there spoils the step without the error estimate noticing.
- * c->shrink0 is the partition's reference spread, c->near flags a stage within LD_NEAR of it. */
+ * where Ĵ's rows have spread apart past LD_WINDOW times c->shrink0 (a singular position is near)
+ * the evaluation is repeated in long double from the double answer, since there rounding is
+ * amplified like 1 / distance³ (the A02 N four-bar: u̇ wrong by 1e-5 relative 3e-4 rad from the
+ * flat position) and a stage that lands there spoils the step without the error estimate
+ * noticing.  c->near flags a stage past LD_NEAR times c->shrink0. */
 static int rhs(ld_rhs_t *c, double t, const double *y, double *dy)
 {
     double g = 0.0, shrink = 1.0;

@@ -248,7 +248,8 @@ def simulate(model, t_span, q0, u0=None, tau=None, t_eval=None, method="DOP853",
     cond_limit: the partition is re-chosen when its conditioning exceeds this (or four times its
     value at the start of the segment, whichever is larger) and another partition is at least
     twice better; at a singular position none is, and the run steps across on the partition
-    it has.  It stops as singular when no partition is better than 1e8 at a restart.
+    it has, evaluating in long double near it (``result.nfev_extended`` counts those
+    evaluations).  It stops as singular when no partition is better than 1e8 at a restart.
     progress: optional callable receiving a line at every tenth of the interval.
     backend: 'native' (compiled DOP853; constant inputs only), 'python' (SciPy's solver
     classes, the reference) or 'auto' (native where it applies and a compiler is present; if
