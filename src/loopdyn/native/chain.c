@@ -163,29 +163,31 @@ static int R(accelerations)(const real *q, const real *u, real t, const real *ta
 }
 
 /* --- position level: Newton on the dependent coordinates -------------------------------------- */
-static int R(newton)(real *q, real t, const int *dep_q, real tol, int max_iter, int refine, real *res)
+static int R(newton)(real *q, real t, const int *dep_q, real tol, int max_iter, real *res)
 {
     real f[SZ(LD_MH)], Phi[SZ(LD_MH * LD_N)], A[SZ(LD_MH * LD_MH)], last = INFINITY;
     int piv[SZ(LD_MH)];
     for (int it = 0; it <= max_iter; it++) {
         R(ld_position)(q, t, f, Phi);
-        real r = 0.0;
+        real r = 0.0, dist = 0.0;
         for (int i = 0; i < LD_MH; i++) r += f[i] * f[i];
         *res = sqrt(r);
         if (!isfinite(*res)) return LD_NEWTON;
-        if ((*res <= tol && !refine) || it == max_iter) break;
         for (int i = 0; i < LD_MH; i++) {
             const real sc = R(row_scale)(Phi + i * LD_N);
             for (int j = 0; j < LD_MH; j++) A[i * LD_MH + j] = sc * Phi[i * LD_N + dep_q[j]];
             f[i] *= sc;
+            dist = fmax(dist, fabs(f[i]));
         }
+        /* converged when |f| and each row's residual over its size, the distance it measures in
+         * q, are below tol: near a singular position the rows vanish together and |f| is small
+         * long before q is (|f| 1e-13 left q 4e-12 off 0.04 rad from the flat N four-bar) */
+        if ((dist <= tol && *res <= tol) || it == max_iter) break;
         if (R(lu)(LD_MH, A, piv)) return LD_NEWTON;
         R(lu_solve)(LD_MH, A, piv, f, 1);
         for (int j = 0; j < LD_MH; j++) q[dep_q[j]] -= f[j];
-        /* refine: near a singular position |f| is small long before q is (f grows like distance
-         * times the error), so go on until the step is below tol or stops shrinking (rounding) */
         const real size = R(max_abs)(LD_MH, f);
-        if (refine && (size <= tol || size > 0.5 * last)) break;
+        if (size <= 1e3 * tol && size > 0.9 * last) break;     /* steps at rounding stop shrinking */
         last = size;
     }
     return *res <= 100.0 * tol ? LD_OK : LD_NEWTON;
@@ -204,10 +206,8 @@ static int R(evaluate)(const ld_rhs_t *c, real t, const real *y, real *q, real *
     real B[SZ(LD_N * LD_P)], d[LD_N], ud[LD_N], tau[SZ(LD_K)], res, g = 0.0;
     R(ld_factor_t) F;
     for (int j = 0; j < LD_NQ; j++) q[c->ind_q[j]] = y[j];
-    /* Newton's tolerance follows the precision, and in long double it refines to rounding:
-     * its leftover is what the window amplifies */
-    if (LD_MH && R(newton)(q, t, c->dep_q, c->tol * (REAL_EPSILON / DBL_EPSILON), 20,
-                         REAL_EPSILON < DBL_EPSILON, &res)) return LD_NEWTON;
+    /* Newton's tolerance follows the precision: its leftover is what the window amplifies */
+    if (LD_MH && R(newton)(q, t, c->dep_q, c->tol * (REAL_EPSILON / DBL_EPSILON), 20, &res)) return LD_NEWTON;
     memset(d, 0, sizeof d);
     *shrink = 1.0;
     if (LD_M) {

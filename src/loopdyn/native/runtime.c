@@ -78,7 +78,7 @@ int ld_inverse_kinematics(int N, const double *t, const double *qi, const double
         }
         for (int j = 0; j < LD_P; j++) qs[ind[j]] = qi[s * LD_P + j];
         res[s] = 0.0;
-        if (LD_MH && newton(qs, t[s], dep, tol, 50, 0, res + s)) return LD_NEWTON;
+        if (LD_MH && newton(qs, t[s], dep, tol, 50, res + s)) return LD_NEWTON;
         ld_velocity(qs, t[s], J, w, V, wk);
         if (LD_M && eliminate(LD_M, J, w, ind, dep, X, &growth, &F)) return LD_SINGULAR;
         if (!(growth < cond_limit)) return LD_CONDITION;

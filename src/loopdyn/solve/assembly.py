@@ -8,34 +8,50 @@ from .partition import complement, resolve_indices
 
 
 def newton(model, q, free, t=0.0, tol=1e-12, max_iter=50):
-    """Damped Newton (minimum-norm steps, backtracking) on the ``free`` coordinates.
+    """Damped Newton (minimum-norm steps, backtracking) on the ``free`` coordinates, until ``|f|``
+    and every residual over its row's size (the distance it measures in q) are below ``tol``.
 
-    Returns ``(q, residual, iterations)``; never raises: the caller decides.
+    Near a singular position the rows of ``∂f/∂q`` vanish together and ``|f|`` is small long
+    before ``q`` is, hence the row sizes; there the last steps are at rounding, so Newton also
+    stops when its steps stop shrinking.  Returns ``(q, |f|, iterations)``; never raises: the
+    caller decides.
     """
     q = np.array(q, dtype=float)
     f, Phi = model.position(q, t)
     r = float(np.linalg.norm(f)) if f.size else 0.0
-    it = 0
-    while r > tol and it < max_iter:
+    it, last = 0, np.inf
+    while (r > tol or _distance(f, Phi) > tol) and it < max_iter:
         it += 1
         A = Phi[:, free]
         try:
             step = np.linalg.solve(A, -f) if A.shape[0] == A.shape[1] else np.linalg.lstsq(A, -f, rcond=None)[0]
         except np.linalg.LinAlgError:
             step = np.linalg.lstsq(A, -f, rcond=None)[0]
-        lam = 1.0
+        size, lam = float(np.abs(step).max()), 1.0
         while True:
             trial = q.copy()
             trial[free] += lam * step
             f_t, Phi_t = model.position(trial, t)
             r_t = float(np.linalg.norm(f_t))
-            if (np.isfinite(r_t) and r_t < r) or lam < 1e-4:
+            # within rounding of the solution |f| need not fall: take the full step
+            if (np.isfinite(r_t) and (r_t < r or size <= 100 * tol)) or lam < 1e-4:
                 break
             lam *= 0.5
         if not np.isfinite(r_t) or r_t >= r and lam < 1e-4:
             break
         q, f, Phi, r = trial, f_t, Phi_t, r_t
+        if size <= 1e3 * tol and size > 0.9 * last:        # near the solution and not converging
+            break
+        last = size
     return q, r, it
+
+
+def _distance(f, Phi) -> float:
+    """max over rows of ``|f_i| / max_j |∂f_i/∂q_j|``; 0 without rows."""
+    if not f.size:
+        return 0.0
+    size = np.abs(Phi).max(axis=1)
+    return float((np.abs(f) / np.where(size > 0, size, 1.0)).max())
 
 
 def assemble(model, q_guess=None, fixed=(), t=0.0, tol=1e-12, max_iter=50) -> np.ndarray:
