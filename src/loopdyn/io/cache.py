@@ -2,9 +2,9 @@
 
 The key is a hash of the mechanism's model-file data (which describes it completely: the
 tests check that ``load(save(m))`` derives the same equations; hashed as JSON, which is
-quicker to write than YAML), the parameter overrides, the loopdyn version and a digest of the code generator and C runtime,
-so a changed model or another build of loopdyn never reads a stale entry.  Entries
-are pickles of :class:`~loopdyn.NumericModel` (the generated sources, rebuilt on load) that
+quicker to write than YAML), the parameter overrides, the loopdyn version and a digest of the
+code generator and C runtime, so a changed model or another build of loopdyn never reads a
+stale entry.  Entries are pickles of :class:`~loopdyn.NumericModel` (the generated sources, rebuilt on load) that
 loopdyn itself wrote under ``$LOOPDYN_CACHE`` (default ``~/.cache/loopdyn``); a damaged
 entry is derived again.
 """

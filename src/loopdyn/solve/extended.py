@@ -56,14 +56,16 @@ def state(model, q, y, ind_q, ind_u, t, tol):
     q[ind_q] = np.asarray(y[:nq], dtype=X)
     tol_x, last = tol * float(np.finfo(X).eps / np.finfo(float).eps), np.inf
     for _ in range(20 if model.m_h else 0):
-        # near a singular position |f| is small long before q is (f grows like distance times
-        # the error): Newton goes on until its step is below tol_x or stops shrinking (rounding)
+        # the rule of the runtime's newton(): |f| and each residual over its row's size below
+        # tol_x, or steps at rounding that stop shrinking
         f, Phi = model.extended("position", q, t=t)
         A, sc = _scaled(Phi)
+        if np.abs(f * sc).max() <= tol_x and np.sqrt(np.sum(f * f)) <= tol_x:
+            break
         step = solve(A[:, dep_q], f * sc)
         q[dep_q] -= step
         size = float(np.abs(step).max())
-        if size <= tol_x or size > 0.5 * last:
+        if size <= 1e3 * tol_x and size > 0.9 * last:
             break
         last = size
     ind_u = np.asarray(ind_u)
