@@ -1,6 +1,7 @@
 """Full validation tables: each benchmark problem's reference values beside loopdyn's.
 
-    python benchmarks/validation.py
+    python benchmarks/validation.py            # the tables (~20 s)
+    python benchmarks/validation.py --sweep    # and the A02 N = 2 run at rtol 1e-6 … 1e-13 (~20 s)
 
 Prints one table (problem, quantity, reference, loopdyn, error) and the wall time of each
 problem; asserts nothing.  The shortened versions run in CI (tests/test_validation.py).
@@ -70,6 +71,27 @@ def rows_quick_return():
     yield "quick-return t(min) [s]", 2.655, t[w][tau[w].argmin()]
 
 
+def sweep():
+    """The A02 N = 2 four-bar over 10 s at each tolerance on both paths: the largest error at the
+    tabulated times, the energy drift over every step, the evaluations (long double ones)."""
+    model = v.simulate_four_bar(2, 0.0)[0]
+    print(f"\n{'A02 N = 2, 10 s':16s} {'rtol':>6s} {'status':>9s} {'max error':>10s} {'|E - E0| J':>11s} "
+          f"{'nfev':>6s} {'long double':>11s}")
+    ref = np.array([v.FOUR_BAR[2][t] for t in (1, 2, 5, 10)])
+    for backend in ("auto", "python"):
+        for k in range(6, 14):
+            rtol = 10.0 ** -k
+            u0 = np.zeros(model.n)
+            u0[:3] = -1.0
+            r = ld.simulate(model, (0, 10), model.guess, u0, t_eval=[0, 1, 2, 5, 10], rtol=rtol, backend=backend)
+            err = np.abs(v.four_bar_b0(r)[1:] - ref).max() if r.success else np.nan
+            every = ld.simulate(model, (0, 10), model.guess, u0, rtol=rtol, backend=backend)
+            E = sum(model.energy(every.q, every.u)[:2])
+            name = "compiled" if backend == "auto" else "reference path"
+            print(f"{name:16s} {rtol:6.0e} {r.status:>9s} {err:10.1e} {np.abs(E - E[0]).max():11.1e} "
+                  f"{every.nfev:6d} {every.nfev_extended:11d}")
+
+
 def main():
     problems = [("A01 pendulum, 100 s", rows_pendulum), ("A02 N = 2, 10 s", lambda: rows_four_bar(2, 10.0)),
                 ("A02 N = 2, 10 s, reference path", lambda: rows_four_bar(2, 10.0, "python")),
@@ -85,6 +107,8 @@ def main():
     print("\nwall time (derive + compile + solve):")
     for title, wall in walls:
         print(f"  {title:34s} {wall:7.1f} s")
+    if "--sweep" in sys.argv[1:]:
+        sweep()
 
 
 if __name__ == "__main__":
