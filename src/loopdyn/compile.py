@@ -182,7 +182,7 @@ class NumericModel:
         t = sp.Symbol("_t")
         rename = dict(zip(model.coordinates, q)) | dict(zip(model.speeds, u)) | {model.t: t} | values
         self._groups: dict[str, _Group] = {}
-        c_functions = []
+        c_functions = {}
 
         def group(name, mats, with_u):
             """``mats``: (expression, kind) with kind 'matrix', 'vector' (a column) or 'scalar'."""
@@ -196,7 +196,7 @@ class NumericModel:
             reduced = _cse(outputs)
             self._groups[name] = _Group.build(name, *_python_sources(name, reduced, args), reduced.ops)
             if name in NATIVE_GROUPS:
-                c_functions.append(c_function(name, reduced, args))
+                c_functions[name] = c_function(name, reduced, args)
 
         mat, vec = "matrix", "vector"
         pts = sp.Matrix.hstack(*model.points.values()).T if model.points else sp.zeros(0, 3)
@@ -257,13 +257,15 @@ class NumericModel:
                                  "(inputs τ may not appear in loads; declare parameters)")
 
     # -- evaluation -----------------------------------------------------------------------
-    def _call(self, name, q, u=None, t=0.0):
+    def _call(self, name, q, u=None, t=0.0, dtype=float):
+        """One group; a single float state goes through the scalar variant, anything else (a
+        batch, or ``np.longdouble``) through the batched one, whose outputs take ``dtype``."""
         g = self._groups[name]
-        q = np.asarray(q, dtype=float)
-        if q.ndim == 1 and np.ndim(t) == 0:
+        q = np.asarray(q, dtype=dtype)
+        if dtype is float and q.ndim == 1 and np.ndim(t) == 0:
             args = (q.tolist(),) + ((np.asarray(u, dtype=float).tolist(),) if u is not None else ()) + (float(t),)
             return g.scalar(*args)
-        args = (q,) + ((np.asarray(u, dtype=float),) if u is not None else ()) + (np.asarray(t, dtype=float),)
+        args = (q,) + ((np.asarray(u, dtype=dtype),) if u is not None else ()) + (np.asarray(t, dtype=dtype),)
         return g.batched(*args)
 
     def position(self, q, t=0.0):
@@ -285,8 +287,7 @@ class NumericModel:
     def extended(self, group: str, q, u=None, t=0.0):
         """A group at one state in extended precision: ``q``, ``u`` (n,) and the outputs are
         ``np.longdouble`` (a 64-bit mantissa on x86; used near singular positions)."""
-        args = (np.asarray(q, dtype=np.longdouble),) + (() if u is None else (np.asarray(u, dtype=np.longdouble),))
-        return self._groups[group].batched(*args, np.longdouble(t))
+        return self._call(group, q, u, t, dtype=np.longdouble)
 
     def energy(self, q, u, t=0.0):
         """Kinetic ``½ uᵀ M u``, potential ``U`` [J] and dissipated power [W], each (…)."""

@@ -20,7 +20,7 @@ def newton(model, q, free, t=0.0, tol=1e-12, max_iter=50):
     f, Phi = model.position(q, t)
     r = float(np.linalg.norm(f)) if f.size else 0.0
     it, last = 0, np.inf
-    while (r > tol or _distance(f, Phi) > tol) and it < max_iter:
+    while not converged(f, Phi, tol) and it < max_iter:
         it += 1
         A = Phi[:, free]
         try:
@@ -40,18 +40,26 @@ def newton(model, q, free, t=0.0, tol=1e-12, max_iter=50):
         if not np.isfinite(r_t) or r_t >= r and lam < 1e-4:
             break
         q, f, Phi, r = trial, f_t, Phi_t, r_t
-        if size <= 1e3 * tol and size > 0.9 * last:        # near the solution and not converging
+        if at_rounding(size, last, tol):
             break
         last = size
     return q, r, it
 
 
-def _distance(f, Phi) -> float:
-    """max over rows of ``|f_i| / max_j |∂f_i/∂q_j|``; 0 without rows."""
+def converged(f, Phi, tol) -> bool:
+    """``|f|`` and every residual over its row's size (``max_j |∂f_i/∂q_j|``) at most ``tol``.
+
+    The same test as the compiled runtime's newton(), in any dtype."""
     if not f.size:
-        return 0.0
+        return True
     size = np.abs(Phi).max(axis=1)
-    return float((np.abs(f) / np.where(size > 0, size, 1.0)).max())
+    return bool(np.sqrt(np.sum(f * f)) <= tol and (np.abs(f) / np.where(size > 0, size, 1)).max() <= tol)
+
+
+def at_rounding(size, last, tol) -> bool:
+    """A Newton step of ``size`` after one of ``last``: near the solution and no longer
+    shrinking, so what is left is rounding."""
+    return size <= 1e3 * tol and size > 0.9 * last
 
 
 def assemble(model, q_guess=None, fixed=(), t=0.0, tol=1e-12, max_iter=50) -> np.ndarray:

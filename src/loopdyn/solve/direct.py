@@ -100,13 +100,14 @@ class _Partitioned:
         """``q, u, q̇, u̇`` (n,) at ``(t, y)``; repeated in long double where ``Ĵ``'s rows have
         spread apart (a singular position is near: see :mod:`loopdyn.solve.extended`)."""
         q, u, P = self.state(t, y)
-        qd, ud = _accelerations(self.model, q, u, self.tau(t, q, u), t, P.B)
-        spread = extended.row_spread(self.model.velocity(q, t)[0]) if self.model.m else 1.0
+        tau = self.tau(t, q, u)
+        qd, ud, J = _accelerations(self.model, q, u, tau, t, P.B)
+        spread = extended.row_spread(J) if self.model.m else 1.0
         self.spread0 = self.spread0 or spread
         if spread > extended.WINDOW * self.spread0:
             try:
                 qx, ux, Bx = extended.state(self.model, q, y, self.ind_q, self.ind_u, t, self.tol)
-                qdx, udx = _accelerations(self.model, qx, ux, self.tau(t, q, u), t, Bx, precise=True)
+                qdx, udx = _accelerations(self.model, qx, ux, tau, t, Bx, precise=True)[:2]
                 q, u, qd, ud = (np.asarray(a, dtype=float) for a in (qx, ux, qdx, udx))
                 self.nfev_x += 1
             except (np.linalg.LinAlgError, SingularConfigurationError):
@@ -140,8 +141,8 @@ class _Partitioned:
 
 
 def _accelerations(model, q, u, tau, t, B, precise=False):
-    """``q̇ = V u + w`` and ``u̇`` from the stacked system of eq. (20), for one state;
-    ``precise``: in long double (``q``, ``u``, ``B`` long double)."""
+    """``q̇ = V u + w`` and ``u̇`` from the stacked system of eq. (20), for one state, and the
+    ``J`` they used; ``precise``: in long double (``q``, ``u``, ``B`` long double)."""
     M, h, Q, J, bias, V, wk = model.extended("dynamics", q, u, t) if precise else model.dynamics(q, u, t)
     BT = B.T
     A = np.vstack([BT @ M, J])                                     # eq. (20)
@@ -150,7 +151,7 @@ def _accelerations(model, q, u, tau, t, B, precise=False):
         ud = (extended.solve if precise else np.linalg.solve)(A, b)
     except np.linalg.LinAlgError:
         raise SingularConfigurationError("[BᵀM; J] (eq. 20)", np.inf, q, t=t, names=model.coordinate_names) from None
-    return V @ u + wk, ud
+    return V @ u + wk, ud, J
 
 
 def forward_dynamics(model, q, u, tau=None, t=0.0, independent=None):

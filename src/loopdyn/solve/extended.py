@@ -12,6 +12,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from .assembly import at_rounding, converged
+from .partition import complement
+
 X = np.longdouble
 WINDOW = 30.0        # row-size spread, relative to the partition's start, beyond which to repeat
 
@@ -52,24 +55,21 @@ def state(model, q, y, ind_q, ind_u, t, tol):
     """``q`` (n,) completed by Newton from ``q``, ``u`` by eq. (12) and ``B`` (n, p), in long
     double, for ``y = [q_ind, u_ind]``; ``tol`` is the double tolerance on ``|f|``."""
     q = np.asarray(q, dtype=X).copy()
-    nq, dep_q = len(ind_q), np.setdiff1d(np.arange(model.n), ind_q)
+    nq, dep_q = len(ind_q), complement(model.n, ind_q)
     q[ind_q] = np.asarray(y[:nq], dtype=X)
     tol_x, last = tol * float(np.finfo(X).eps / np.finfo(float).eps), np.inf
-    for _ in range(20 if model.m_h else 0):
-        # the rule of the runtime's newton(): |f| and each residual over its row's size below
-        # tol_x, or steps at rounding that stop shrinking
+    for _ in range(20 if model.m_h else 0):             # the rule of assembly.newton, undamped
         f, Phi = model.extended("position", q, t=t)
-        A, sc = _scaled(Phi)
-        if np.abs(f * sc).max() <= tol_x and np.sqrt(np.sum(f * f)) <= tol_x:
+        if converged(f, Phi, tol_x):
             break
+        A, sc = _scaled(Phi)
         step = solve(A[:, dep_q], f * sc)
         q[dep_q] -= step
         size = float(np.abs(step).max())
-        if size <= 1e3 * tol_x and size > 0.9 * last:
+        if at_rounding(size, last, tol_x):
             break
         last = size
-    ind_u = np.asarray(ind_u)
-    dep_u = np.setdiff1d(np.arange(model.n), ind_u)
+    dep_u = complement(model.n, ind_u)
     B, d = np.zeros((model.n, len(ind_u)), X), np.zeros(model.n, X)
     B[ind_u, np.arange(len(ind_u))] = 1
     if model.m:
