@@ -18,14 +18,19 @@ import test_validation as v  # noqa: E402  (the references live with the tests)
 import loopdyn as ld  # noqa: E402
 
 
+def _drift(model, r) -> float:
+    """max |T + U - (T + U)(0)| [J] over the samples of a free motion."""
+    E = sum(model.energy(r.q, r.u)[:2])
+    return float(np.abs(E - E[0]).max())
+
+
 def rows_pendulum():
     model, r, times = v.simulate_pendulum(100.0)
     for t in times:
         k = int(np.flatnonzero(np.isclose(r.t, t))[0])
         for i, axis in enumerate("xy"):
             yield f"A01 pendulum {axis}({t:g} s) [m]", v.PENDULUM[t][i], r.q[k, i]
-    E = sum(model.energy(r.q, r.u)[:2])
-    yield "A01 pendulum max |E - E0| [J]", 0.0, np.abs(E - E[0]).max()
+    yield "A01 pendulum max |E - E0| [J]", 0.0, _drift(model, r)
     yield "A01 pendulum max |f(q)| [m^2]", 0.0, r.max_residual
 
 
@@ -37,8 +42,7 @@ def rows_four_bar(N, t_end, backend="auto"):
         for i, name in enumerate(("x", "y", "vx", "vy")):
             yield f"{tag} {name}({t:g} s)", v.FOUR_BAR[N][t][i], b0[k, i]
     r = v.simulate_four_bar(N, t_end, t_eval=False, backend=backend, model=model)[1]   # energy at every step
-    E = sum(model.energy(r.q, r.u)[:2])
-    yield f"{tag} max |E - E0| [J]", 0.0, np.abs(E - E[0]).max()
+    yield f"{tag} max |E - E0| [J]", 0.0, _drift(model, r)
     yield f"{tag} max |f(q)| [m]", 0.0, r.max_residual
 
 
@@ -74,21 +78,18 @@ def rows_quick_return():
 def sweep():
     """The A02 N = 2 four-bar over 10 s at each tolerance on both paths: the largest error at the
     tabulated times, the energy drift over every step, the evaluations (long double ones)."""
-    model = v.simulate_four_bar(2, 0.0)[0]
+    model = ld.compile(ld.derive(ld.examples.n_four_bar(2)))
     print(f"\n{'A02 N = 2, 10 s':16s} {'rtol':>6s} {'status':>9s} {'max error':>10s} {'|E - E0| J':>11s} "
           f"{'nfev':>6s} {'long double':>11s}")
     ref = np.array([v.FOUR_BAR[2][t] for t in (1, 2, 5, 10)])
     for backend in ("auto", "python"):
         for k in range(6, 14):
             rtol = 10.0 ** -k
-            u0 = np.zeros(model.n)
-            u0[:3] = -1.0
-            r = ld.simulate(model, (0, 10), model.guess, u0, t_eval=[0, 1, 2, 5, 10], rtol=rtol, backend=backend)
+            r = v.simulate_four_bar(2, 10.0, backend=backend, model=model, rtol=rtol)[1]
             err = np.abs(v.four_bar_b0(r)[1:] - ref).max() if r.success else np.nan
-            every = ld.simulate(model, (0, 10), model.guess, u0, rtol=rtol, backend=backend)
-            E = sum(model.energy(every.q, every.u)[:2])
+            every = v.simulate_four_bar(2, 10.0, t_eval=False, backend=backend, model=model, rtol=rtol)[1]
             name = "compiled" if backend == "auto" else "reference path"
-            print(f"{name:16s} {rtol:6.0e} {r.status:>9s} {err:10.1e} {np.abs(E - E[0]).max():11.1e} "
+            print(f"{name:16s} {rtol:6.0e} {r.status:>9s} {err:10.1e} {_drift(model, every):11.1e} "
                   f"{every.nfev:6d} {every.nfev_extended:11d}")
 
 

@@ -51,12 +51,14 @@ def four_bar_b0(r):
     return np.stack([np.cos(phi), np.sin(phi), -np.sin(phi) * w, np.cos(phi) * w], axis=1)
 
 
-def simulate_four_bar(N, t_end, t_eval=True, backend="auto", model=None):
+def simulate_four_bar(N, t_end, t_eval=True, backend="auto", model=None, **options):
+    """The A02 run from the upright start; ``options`` go to ``simulate`` (rtol, …)."""
     model = model or ld.compile(ld.derive(n_four_bar(N)))
     u0 = np.zeros(model.n)
     u0[:N + 1] = -1.0                          # every crank at -1 rad/s: B0 moves at (+1, 0) m/s
     times = [t for t in FOUR_BAR[N] if t <= t_end]
-    r = ld.simulate(model, (0, t_end), model.guess, u0, t_eval=[0.0] + times if t_eval else None, backend=backend)
+    r = ld.simulate(model, (0, t_end), model.guess, u0, t_eval=[0.0] + times if t_eval else None, backend=backend,
+                    **options)
     return model, r, times
 
 
