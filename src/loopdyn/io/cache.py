@@ -35,11 +35,14 @@ def key(mechanism, params=None) -> str:
 
 @functools.lru_cache(maxsize=None)
 def _generator() -> str:
-    """A digest of the code generator and the C runtime a cached model carries: a model cached by
-    another build of loopdyn (same version number, other runtime) is not reused."""
+    """A digest of the code generator and the C runtime a cached model carries (``compile.py`` and
+    every source in ``native/``): a model cached by another build of loopdyn (same version
+    number, other runtime) is not reused."""
     root = resources.files("loopdyn")
-    names = ("compile.py", "native/codegen.py", "native/runtime.h", "native/chain.c", "native/runtime.c")
-    return hashlib.sha256(b"".join(root.joinpath(n).read_bytes() for n in names)).hexdigest()
+    native = sorted((f for f in (root / "native").iterdir() if f.name.endswith((".py", ".c", ".h"))),
+                    key=lambda f: f.name)
+    files = [root / "compile.py", *native]
+    return hashlib.sha256(b"".join(f.read_bytes() for f in files)).hexdigest()
 
 
 def cached_model(mechanism, params=None, progress=None, directory=None):
