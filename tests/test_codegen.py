@@ -182,15 +182,15 @@ def test_scalar_batched_and_extended_variants_agree(symbolic):
 # Calls the generated dynamics group in double and in long double (the copy the runtime uses
 # near singular positions), both static in the library, and writes the 7 outputs one after another.
 _PROBE = """
-void probe(const double *q, const double *u, double t, double *out, double *out_x)
+void probe(const double *q, const double *u, double t, const double *p, double *out, double *out_x)
 {
     enum { S = 64 };
     double o[7][S];
     long double ox[7][S], qx[LD_N], ux[LD_N];
     const int size[7] = {LD_N * LD_N, LD_N, LD_N * LD_K, LD_M * LD_N, LD_M, LD_N * LD_N, LD_N};
     for (int i = 0; i < LD_N; i++) { qx[i] = q[i]; ux[i] = u[i]; }
-    ld_dynamics(q, u, t, o[0], o[1], o[2], o[3], o[4], o[5], o[6]);
-    ld_dynamics_x(qx, ux, t, ox[0], ox[1], ox[2], ox[3], ox[4], ox[5], ox[6]);
+    ld_dynamics(q, u, t, p, o[0], o[1], o[2], o[3], o[4], o[5], o[6]);
+    ld_dynamics_x(qx, ux, t, p, ox[0], ox[1], ox[2], ox[3], ox[4], ox[5], ox[6]);
     for (int k = 0, n = 0; k < 7; n += size[k++])
         for (int i = 0; i < size[k]; i++) { out[n + i] = o[k][i]; out_x[n + i] = (double)ox[k][i]; }
 }
@@ -202,12 +202,14 @@ def test_the_long_double_c_copy_gives_the_same_numbers(symbolic, tmp_path):
     (measured: double equal, long double 1.8e-16 relative)."""
     model = ld.compile(symbolic)
     lib = ctypes.CDLL(str(build(model.c_source + _PROBE, tmp_path)))
-    lib.probe.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_double, ctypes.c_void_p, ctypes.c_void_p]
+    lib.probe.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_double, ctypes.c_void_p, ctypes.c_void_p,
+                          ctypes.c_void_p]
+    p = np.append(model.parameter_vector(), 0.0)
     for x, u, tau in STATES:
         q, u, _ = state_by_hand(x, u, tau)
         ref = np.concatenate([np.ravel(a) for a in model.dynamics(q, u)])
         out, out_x = np.zeros(ref.size), np.zeros(ref.size)
-        lib.probe(q.ctypes.data, u.ctypes.data, 0.0, out.ctypes.data, out_x.ctypes.data)
+        lib.probe(q.ctypes.data, u.ctypes.data, 0.0, p.ctypes.data, out.ctypes.data, out_x.ctypes.data)
         scale = np.abs(ref).max()
         assert np.abs(out - ref).max() <= 2e-15 * scale and np.abs(out_x - ref).max() <= 2e-15 * scale
 

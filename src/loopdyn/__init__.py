@@ -11,7 +11,7 @@ from .solve import (Approach, Dexterity, Jacobians, Singularities, SingularityRe
                     global_conditioning_index, jacobians, singularities, singularity,
                     InitialState, InverseDynamicsResult, KinematicsResult, MobilityReport, Partition, Reactions,
                     SimulationResult, reaction_forces, reactions,
-                    accelerations, assemble, choose_independent, initial_state, forward_dynamics, inverse_dynamics, inverse_kinematics,
+                    accelerations, assemble, assemble_designs, choose_independent, initial_state, forward_dynamics, inverse_dynamics, inverse_kinematics,
                     mobility, partition, simulate, velocities, Workspace, workspace)
 from .trajectory import Trajectory, quintic
 from .transforms import Transform, rot, rot_x, rot_y, rot_z, trans
@@ -21,7 +21,7 @@ __all__ = [
     "Approach", "Dexterity", "Jacobians", "Singularities", "SingularityReport", "characteristic_length", "dexterity",
     "global_conditioning_index", "jacobians", "singularities", "singularity",
     "InitialState", "initial_state", "InverseDynamicsResult", "KinematicsResult", "MobilityReport", "Partition", "SimulationResult",
-    "Trajectory", "accelerations", "assemble", "forward_dynamics", "choose_independent", "inverse_dynamics",
+    "Trajectory", "accelerations", "assemble", "assemble_designs", "forward_dynamics", "choose_independent", "inverse_dynamics",
     "inverse_kinematics", "mobility", "partition", "quintic", "simulate", "velocities",
     "LimitError", "Reactions", "reaction_forces", "reactions", "Workspace", "workspace",
     "ExpressionError", "ModelFileError", "load", "save",

@@ -1,12 +1,14 @@
 """A disk cache of derived and compiled models (part of the compilation layer).
 
 The key is a hash of a canonical text of the :class:`~loopdyn.Mechanism` (its fields in order,
-expressions as ``sympy.srepr``), the parameter overrides, the loopdyn version, a digest of every
+expressions as ``sympy.srepr``), the loopdyn version, a digest of every
 source file of the installed package (``.py``, ``.c``, ``.h``, ``.yaml``: an edited derivation or
 code generator never serves old equations) and the Python, SymPy and NumPy versions (the
 marshalled code and the derived expressions depend on them).  Entries are pickles of
 :class:`~loopdyn.NumericModel` (the generated sources, rebuilt on load) that loopdyn itself wrote
 under ``$LOOPDYN_CACHE`` (default ``~/.cache/loopdyn``); a damaged entry is derived again.
+Parameters are run-time values of the generated code: one entry serves every design, other
+values through :meth:`~loopdyn.NumericModel.with_params`.
 """
 from __future__ import annotations
 
@@ -67,7 +69,8 @@ def source_digest(root: Path) -> str:
 
 
 def cached_model(mechanism, params=None, progress=None, directory=None):
-    """``compile(derive(mechanism), params)``, read from the cache when it holds it.
+    """``compile(derive(mechanism))``, read from the cache when it holds it, with the ``params``
+    overrides applied by :meth:`~loopdyn.NumericModel.with_params`.
 
     Returns ``(model, hit)``; ``hit`` is True when the cache answered.
     """
@@ -75,20 +78,31 @@ def cached_model(mechanism, params=None, progress=None, directory=None):
     from .derive import derive
     folder = Path(directory) if directory is not None else cache_dir()
     label = re.sub(r"[^\w-]", "_", mechanism.name)[:40]        # the name is the user's text: no path in it
-    path = folder / f"{label}-{key(mechanism, params)}.pkl"
-    if path.exists():
-        try:
-            with path.open("rb") as fh:
-                return pickle.load(fh), True          # loopdyn's own file, written below
-        except Exception:  # noqa: BLE001 - a damaged entry is simply rebuilt
-            path.unlink(missing_ok=True)
-    model = compile_model(derive(mechanism, progress=progress), params)
+    path = folder / f"{label}-{key(mechanism)}.pkl"
+    model, hit = _read(path), True
+    if model is None:
+        model, hit = compile_model(derive(mechanism, progress=progress)), False
+        _write(path, model)
+    return (model.with_params(params) if params else model), hit
+
+
+def _read(path):
+    if not path.exists():
+        return None
     try:
-        folder.mkdir(parents=True, exist_ok=True)
+        with path.open("rb") as fh:
+            return pickle.load(fh)                    # loopdyn's own file, written by _write
+    except Exception:  # noqa: BLE001 - a damaged entry is simply rebuilt
+        path.unlink(missing_ok=True)
+        return None
+
+
+def _write(path, model):
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
         tmp = path.with_suffix(f".{os.getpid()}.tmp")
         with tmp.open("wb") as fh:
             pickle.dump(model, fh, protocol=pickle.HIGHEST_PROTOCOL)
         tmp.replace(path)
     except OSError:
         pass                                          # a read-only home still gets its model
-    return model, False

@@ -9,6 +9,7 @@ trajectory per call), a scalar Python variant on floats (``math``), and C (see
 from __future__ import annotations
 
 import builtins
+import copy
 import functools
 import marshal
 import math
@@ -25,6 +26,7 @@ from sympy.printing.pycode import PythonCodePrinter
 from .derive.model import SymbolicModel, coordinate_index
 from .errors import ModelError
 from .native.codegen import NATIVE_GROUPS, c_function, c_source
+from .native.library import Slot
 
 # The functions the code generator prints, identically on every path (batched NumPy, scalar
 # Python, C in double and long double), by their SymPy names.  Model files offer the same ones
@@ -230,13 +232,13 @@ def _cse(group: str, outputs: list) -> _Reduced:
 
 
 def _python_sources(name: str, g: _Reduced, args: dict) -> tuple[str, str]:
-    """Sources of ``def name(q, u, t)`` returning the output arrays, batched and scalar, from one
+    """Sources of ``def name(q, u, t, p)`` returning the output arrays, batched and scalar, from one
     printing of each expression.  ``args``: argument name -> the SymPy symbols it unpacks to
-    (``t`` maps to one symbol)."""
+    (``t`` maps to one symbol; ``p``, the parameters, broadcasts against the samples)."""
     body = [f"    {sym} = {e}" for sym, e in g.repl]
     body += [f"    _o{k} = np.zeros(_shape + {shape!r}, _dtype)" for k, shape in enumerate(g.shapes)]
     ret = "    return " + ", ".join(f"_o{k}" for k in range(len(g.shapes))) + ("," if len(g.shapes) == 1 else "")
-    first = next((a for a, syms in args.items() if a != "t" and syms), None)
+    first = next((a for a, syms in args.items() if a not in ("t", "p") and syms), None)
 
     def source(batched: bool) -> str:
         lines = [f"def {name}({', '.join(args)}):"]
@@ -248,8 +250,8 @@ def _python_sources(name: str, g: _Reduced, args: dict) -> tuple[str, str]:
             elif syms:
                 lines.append(f"    {', '.join(map(str, syms))}{',' if len(syms) == 1 else ''} = {arg}")
         # the batched outputs take the arguments' dtype: np.longdouble near singular positions
-        lines += ([f"    _shape = np.broadcast_shapes({first}.shape[:-1], np.shape(t))", f"    _dtype = {first}.dtype"]
-                  if batched and first else ["    _shape = ()", "    _dtype = float"])
+        lines += ([f"    _shape = np.broadcast_shapes({first}.shape[:-1], np.shape(t), p.shape[:-1])",
+                   f"    _dtype = {first}.dtype"] if batched and first else ["    _shape = ()", "    _dtype = float"])
         lines += body
         for (k, idx), value in zip(g.where, g.reduced):
             key = ", ".join((["..."] if batched else []) + idx) or "..."
@@ -330,15 +332,16 @@ class NumericModel:
         self.coordinate_units, self.input_units = model.units, model.input_units
         self.n, self.m, self.m_h, self.k = model.n, model.m, model.f.shape[0], len(model.inputs)
         self.params = self._parameter_values(model, params or {})
+        self._set_params(list(self.params.values()))
         self.guess = model.guess.copy()
         self.limits, self.input_limits = _limits(model)
         self.point_names = list(model.points)
         self.segments = model.segments
-        values = {s: sp.Float(v) for s, v in self.params.items()}
         q = [sp.Symbol(f"_q{i}") for i in range(self.n)]
         u = [sp.Symbol(f"_u{i}") for i in range(self.n)]
         t = sp.Symbol("_t")
-        rename = dict(zip(model.coordinates, q)) | dict(zip(model.speeds, u)) | {model.t: t} | values
+        p = [sp.Symbol(f"_p{i}") for i in range(len(self.params))]      # run-time arguments, never folded in
+        rename = dict(zip(model.coordinates, q)) | dict(zip(model.speeds, u)) | {model.t: t} | dict(zip(self.params, p))
         self._groups: dict[str, _Group] = {}
         c_functions = {}
 
@@ -349,8 +352,8 @@ class NumericModel:
                 e = sp.sympify(mat).xreplace(rename)
                 shape = {"matrix": lambda: mat.shape, "vector": lambda: (mat.shape[0],), "scalar": tuple}[kind]()
                 outputs.append((label, e, shape))
-            self._check_free(name, outputs, set(q) | set(u) | {t})
-            args = {"q": q, "u": u, "t": [t]} if with_u else {"q": q, "t": [t]}
+            self._check_free(name, outputs, set(q) | set(u) | {t} | set(p))
+            args = ({"q": q, "u": u} if with_u else {"q": q}) | {"t": [t], "p": p}
             reduced = _cse(name, outputs)
             self._groups[name] = _Group.build(name, *_python_sources(name, reduced, args), reduced.ops)
             if name in NATIVE_GROUPS:
@@ -371,7 +374,7 @@ class NumericModel:
         if self.rotation_frames:
             group("rotations", [("rotations", sp.Matrix.vstack(*model.rotations.values()), mat)], False)
         self.c_source = c_source(self, c_functions)
-        self._native = None
+        self._library, self._native = Slot(), None
 
     def __getstate__(self):
         """Pickled as data: the generated sources, not the functions (see :mod:`loopdyn.cache`).
@@ -417,67 +420,135 @@ class NumericModel:
                 raise ModelError(f"{name}: symbols {sorted(map(str, extra))} have no value "
                                  "(inputs τ may not appear in loads; declare parameters)")
 
+    # -- parameters ---------------------------------------------------------------------
+    @property
+    def parameter_names(self) -> list:
+        """Names of the parameters, in the order of :meth:`parameter_vector`."""
+        return [str(s) for s in self.params]
+
+    def parameter_vector(self, values=None) -> np.ndarray:
+        """The parameters as the generated code takes them: (npar,), or (P, npar) when some of
+        ``values`` {name: value} are arrays of shape (P,).  Names not given keep this model's
+        values; an unknown name or a non-finite value is a :class:`ModelError`."""
+        values = dict(values or {})
+        unknown = sorted(set(map(str, values)) - set(self.parameter_names))
+        if unknown:
+            raise ModelError(f"unknown parameter{'s' * (len(unknown) > 1)} {', '.join(map(repr, unknown))} of "
+                             f"{self.name!r} (parameters: {', '.join(self.parameter_names) or 'none'})")
+        given = {str(k): np.asarray(v, dtype=float) for k, v in values.items()}
+        for key, v in given.items():
+            if v.ndim > 1 or not np.isfinite(v).all():
+                raise ModelError(f"parameter {key!r}: values must be finite numbers or a 1-d array, got {values[key]!r}")
+        columns = [given.get(name, np.float64(self._p[i])) for i, name in enumerate(self.parameter_names)]
+        shape = np.broadcast_shapes(*(c.shape for c in columns)) if columns else ()
+        return np.stack([np.broadcast_to(c, shape) for c in columns], axis=-1) if columns else np.zeros(shape + (0,))
+
+    def with_params(self, values=None, /, *, guess=None, **kw) -> "NumericModel":
+        """This model with other parameter values, sharing the generated code and the compiled C
+        library (nothing is generated or built again).
+
+        ``values``: a mapping {name: value} (or keywords), or a (npar,) vector in the order of
+        :attr:`parameter_names`.  ``guess`` (n,): the new design's reference assembly; by default
+        the nominal one is carried to the new values by continuation in the parameters
+        (:func:`loopdyn.solve.designs.carry`), so the new design is assembled on the same branch;
+        :class:`~loopdyn.AssemblyError` when the continuation fails."""
+        if values is not None and not hasattr(values, "keys"):
+            vector = np.array(values, dtype=float)
+            if vector.shape != self._p.shape or not np.isfinite(vector).all():
+                raise ModelError(f"a parameter vector of {self.name!r} has {len(self._p)} finite entries "
+                                 f"({', '.join(self.parameter_names)}), got {values!r}")
+        else:
+            vector = self.parameter_vector({**(values or {}), **kw})
+        new = copy.copy(self)
+        new._set_params(vector)
+        if guess is None:
+            from .solve.designs import carry
+            guess = carry(self, vector)
+        new.guess = np.array(guess, dtype=float).reshape(self.n)
+        return new
+
+    def _set_params(self, vector):
+        self._p = np.array(vector, dtype=float)
+        self._p.flags.writeable = False
+        self._p_list = self._p.tolist()
+        self.params = dict(zip(self.params, self._p_list))
+        self._native = None                 # a view of the shared library bound to these values
+
     # -- evaluation -----------------------------------------------------------------------
-    def _call(self, name, q, u=None, t=0.0, dtype=float):
+    def _call(self, name, q, u=None, t=0.0, dtype=float, params=None):
         """One group; a single float state goes through the scalar variant, anything else (a
-        batch, or ``np.longdouble``) through the batched one, whose outputs take ``dtype``.
+        batch, ``np.longdouble``, or per-sample ``params`` (…, npar)) through the batched one,
+        whose outputs take ``dtype``.
 
         The scalar variant evaluates every branch of a Piecewise, and ``math`` raises where NumPy
         and C give NaN or inf: such a state is evaluated again by the batched variant."""
         g = self._groups[name]
         q = np.asarray(q, dtype=dtype)
-        if dtype is float and q.ndim == 1 and np.ndim(t) == 0:
+        if params is None and dtype is float and q.ndim == 1 and np.ndim(t) == 0:
             args = (q.tolist(),) + ((np.asarray(u, dtype=float).tolist(),) if u is not None else ()) + (float(t),)
             try:
-                return g.scalar(*args)
+                return g.scalar(*args, self._p_list)
             except (ArithmeticError, ValueError):        # ZeroDivisionError, OverflowError, math domain
                 if len(q) != self.n or (u is not None and np.size(u) != self.n):
                     raise                                 # a wrong-length state is not a NaN
+        p = self._p if params is None else self._params_array(params)
         args = (q,) + ((np.asarray(u, dtype=dtype),) if u is not None else ()) + (np.asarray(t, dtype=dtype),)
-        return g.batched(*args)
+        return g.batched(*args, p)
 
-    def position(self, q, t=0.0):
-        """``f(q, t)`` (…, m_h) and ``∂f/∂q`` (…, m_h, n)."""
-        return self._call("position", q, None, t)
+    def _params_array(self, params) -> np.ndarray:
+        p = self.parameter_vector(params) if hasattr(params, "keys") else np.asarray(params, dtype=float)
+        if p.shape[-1:] != self._p.shape:
+            raise ModelError(f"params has shape {p.shape}, expected (..., {len(self._p)}) "
+                             f"({', '.join(self.parameter_names)})")
+        return p
 
-    def velocity(self, q, t=0.0):
+    def position(self, q, t=0.0, params=None):
+        """``f(q, t)`` (…, m_h) and ``∂f/∂q`` (…, m_h, n).
+
+        ``params`` (every group): per-sample or per-design parameters, (…, npar) broadcasting
+        against the leading axes of ``q`` (see :meth:`parameter_vector`), or a mapping of
+        {name: (P,) array}; default this model's values."""
+        return self._call("position", q, None, t, params=params)
+
+    def velocity(self, q, t=0.0, params=None):
         """``J`` (…, m, n), ``w`` (…, m) of eq. (10) and ``V`` (…, n, n), ``wk`` (…, n) of eq. (9)."""
-        return self._call("velocity", q, None, t)
+        return self._call("velocity", q, None, t, params=params)
 
-    def bias(self, q, u, t=0.0):
+    def bias(self, q, u, t=0.0, params=None):
         """``J̇u + ẇ`` (…, m): the acceleration constraint is ``J u̇ + bias = 0``."""
-        return self._call("bias", q, u, t)[0]
+        return self._call("bias", q, u, t, params=params)[0]
 
-    def dynamics(self, q, u, t=0.0):
+    def dynamics(self, q, u, t=0.0, params=None):
         """``M`` (…, n, n), ``h`` (…, n), ``Q`` (…, n, k), ``J``, ``bias``, ``V``, ``wk`` in one call."""
-        return self._call("dynamics", q, u, t)
+        return self._call("dynamics", q, u, t, params=params)
 
     def extended(self, group: str, q, u=None, t=0.0):
         """A group at one state in extended precision: ``q``, ``u`` (n,) and the outputs are
         ``np.longdouble`` (a 64-bit mantissa on x86; used near singular positions)."""
         return self._call(group, q, u, t, dtype=np.longdouble)
 
-    def energy(self, q, u, t=0.0):
+    def energy(self, q, u, t=0.0, params=None):
         """Kinetic ``½ uᵀ M u``, potential ``U`` [J] and dissipated power [W], each (…)."""
-        M = self.dynamics(q, u, t)[0]
+        M = self.dynamics(q, u, t, params)[0]
         u = np.asarray(u, dtype=float)
-        U, P = self._call("energy", q, u, t)
+        U, P = self._call("energy", q, u, t, params=params)
         return 0.5 * np.einsum("...i,...ij,...j->...", u, M, u), U, P
 
-    def points(self, q, t=0.0):
+    def points(self, q, t=0.0, params=None):
         """Base positions [m] of frame origins and centres of mass: (…, len(point_names), 3)."""
-        return self._call("points", q, None, t)[0]
+        return self._call("points", q, None, t, params=params)[0]
 
-    def rotations(self, q, t=0.0):
+    def rotations(self, q, t=0.0, params=None):
         """``N_R_frame`` (…, len(rotation_frames), 3, 3) of the frames loops close in rotation."""
-        R = self._call("rotations", q, None, t)[0] if self.rotation_frames else np.zeros(np.shape(q)[:-1] + (0, 3))
+        R = (self._call("rotations", q, None, t, params=params)[0] if self.rotation_frames
+             else np.zeros(np.shape(q)[:-1] + (0, 3)))
         return R.reshape(R.shape[:-2] + (len(self.rotation_frames), 3, 3))
 
-    def ee_partials(self, q, t=0.0):
+    def ee_partials(self, q, t=0.0, params=None):
         """(…, 6, n) partial angular (body components) and linear velocities of the end-effector."""
         if "ee_partials" not in self._groups:
             raise ModelError(f"mechanism {self.name!r} names no end-effector frame")
-        return self._call("ee_partials", q, None, t)[0]
+        return self._call("ee_partials", q, None, t, params=params)[0]
 
     @property
     def has_end_effector(self) -> bool:

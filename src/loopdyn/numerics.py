@@ -93,12 +93,13 @@ def newton(model, q, free, t=0.0, tol=1e-12, max_iter=50, dtype=float):
     return q, r, it
 
 
-def newton_batch(model, q, free, t=0.0, tol=1e-12, max_iter=30):
+def newton_batch(model, q, free, t=0.0, tol=1e-12, max_iter=30, params=None):
     """Newton on many configurations at once: ``q`` (N, n) from their own starts, the ``free``
     coordinates moved (row-scaled steps; minimum-norm ones when not square), each sample
     stopping by :func:`converged`'s rule.  For grids of nearby starts, where :func:`newton`'s
-    damping is not needed.  Returns ``(q (N, n), |f| (N,))``; a sample that diverges ends with
-    a non-finite or large residual, never an exception."""
+    damping is not needed.  ``params`` (N, npar): each sample's own parameters (designs), else
+    the model's.  Returns ``(q (N, n), |f| (N,))``; a sample that diverges ends with a
+    non-finite or large residual, never an exception."""
     q = np.array(q, dtype=float)
     res = np.full(len(q), np.inf)
     active = np.arange(len(q))
@@ -106,7 +107,8 @@ def newton_batch(model, q, free, t=0.0, tol=1e-12, max_iter=30):
         if not active.size:
             break
         with np.errstate(all="ignore"):
-            f, Phi = model.position(q[active], t)
+            f, Phi = (model.position(q[active], t) if params is None else
+                      model.position(q[active], t, params=params[active]))
             res[active] = np.sqrt(np.sum(f * f, axis=-1))
             done, bad = converged(f, Phi, tol), ~np.isfinite(res[active])
         keep = ~(done | bad)

@@ -87,6 +87,7 @@ typedef struct {
         real B[SZ(LD_N * LD_P)], d[LD_N], ud[LD_N], tau[SZ(LD_K)];
         R(ld_factor_t) F;
     } eval;                                  /* evaluate() */
+    const double *p;                         /* the parameters the groups take */
 } R(ld_work_t);
 
 /* Ĵ⁻¹ b in place for a right-hand side b (F->n) in the unscaled rows. */
@@ -178,7 +179,7 @@ static int R(accelerations)(R(ld_work_t) *work, const real *q, const real *u, re
     real *restrict Bs = work->acc.B, *restrict A = work->acc.A;
     real *restrict f = work->acc.f;
     int *piv = work->acc.piv;
-    R(ld_dynamics)(q, u, t, M, h, Q, J, bias, V, wk);
+    R(ld_dynamics)(q, u, t, work->p, M, h, Q, J, bias, V, wk);
     if (!B) {
         if (LD_M && R(eliminate)(LD_M, J, NULL, ind_u, dep_u, X, NULL, &work->acc.F)) return LD_SINGULAR;
         R(spread)(X, ind_u, dep_u, Bs, NULL);
@@ -211,7 +212,7 @@ static int R(newton)(R(ld_work_t) *work, real *q, real t, const int *dep_q, real
     real last = INFINITY;
     int *piv = work->newton.piv;
     for (int it = 0; it <= max_iter; it++) {
-        R(ld_position)(q, t, f, Phi);
+        R(ld_position)(q, t, work->p, f, Phi);
         real r = 0.0, dist = 0.0;
         for (int i = 0; i < LD_MH; i++) r += f[i] * f[i];
         *res = sqrt(r);
@@ -260,7 +261,7 @@ static int R(evaluate)(const ld_rhs_t *c, R(ld_work_t) *work, real t, const real
     memset(d, 0, sizeof(real) * LD_N);
     *shrink = 1.0;
     if (LD_M) {
-        R(ld_velocity)(q, t, J, w, V, wk);
+        R(ld_velocity)(q, t, work->p, J, w, V, wk);
         if (R(eliminate)(LD_M, J, w, c->ind_u, c->dep_u, X, &g, F)) return LD_SINGULAR;
         real lo = F->sc[0], hi = F->sc[0];
         for (int i = 1; i < LD_M; i++) { lo = fmin(lo, F->sc[i]); hi = fmax(hi, F->sc[i]); }

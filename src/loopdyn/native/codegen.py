@@ -3,7 +3,8 @@
 The groups are printed from the same CSE as the Python variants, so both compute the same
 expressions in the same order; :mod:`loopdyn.native.library` builds the source into a shared
 library.  A group is ``static void R(ld_<name>)(const real *q[, const real *u], real t,
-real *o0, ...)`` writing its outputs row-major.  The groups and the numeric chain
+const double *p, real *o0, ...)`` writing its outputs row-major; ``p`` holds the parameters,
+run-time arguments like the state (one build serves every design).  The groups and the numeric chain
 (``chain.c``) appear twice, in double and in long double (``R(name)`` = ``name`` and
 ``name_x``): the runtime (``runtime.h``, ``runtime.c``) repeats an evaluation in long double
 where a singular position is near.  All of it is written against the dimensions ``LD_N``,
@@ -40,7 +41,7 @@ static inline real R(ld_heaviside_)(real x, real h0) { return x > 0 ? 1 : x < 0 
 def c_function(name: str, g, args: dict) -> str:
     """One group (a :class:`loopdyn.compile._Reduced`, printed in the subset shared by Python
     and C) as a C function."""
-    params = [f"const real *{a}" for a in args if a != "t"] + ["real t"]
+    params = [{"t": "real t", "p": "const double *p"}.get(a, f"const real *{a}") for a in args]
     params += [f"real *o{k}" for k in range(len(g.shapes))]
     lines = [f"LD_GROUP static void R(ld_{name})({', '.join(params)})", "{"]
     for arg, syms in args.items():

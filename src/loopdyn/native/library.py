@@ -8,6 +8,7 @@ Arrays cross the boundary as pointers to C-contiguous float64 / int32 buffers.
 """
 from __future__ import annotations
 
+import copy
 import ctypes
 import hashlib
 import os
@@ -37,20 +38,34 @@ def compiler() -> str | None:
 
 
 def native(model):
-    """The model's :class:`Library`, built or loaded on first call; None without a compiler,
+    """The model's :class:`Library` bound to its parameter values, built or loaded on first call
+    and shared by every :meth:`~loopdyn.NumericModel.with_params` copy; None without a compiler,
     without a C form of the model, or with ``LOOPDYN_NATIVE=0``."""
     if model._native is None:
+        slot = model._library
         with _BUILDING:                  # one build per model, whichever thread asks first
-            if model._native is None:
-                _load(model)
+            if slot.library is None:
+                _load(model, slot)
+        model._native = slot.library.bind(model._p) if slot.library else False
     return model._native or None
 
 
 _BUILDING = threading.Lock()
 
 
-def _load(model):
-    """Build or load ``model``'s library into ``model._native`` (False when there is none)."""
+class Slot:
+    """The one library of a generated source, shared by the models that evaluate it with their
+    own parameters (None: not loaded yet, False: there is none)."""
+
+    def __init__(self):
+        self.library = None
+
+    def __getstate__(self):              # a loaded library is rebuilt (or found on disk) after pickling
+        return {"library": None}
+
+
+def _load(model, slot):
+    """Build or load ``model``'s library into ``slot`` (False when there is none)."""
     lib = None
     try:
         if os.environ.get("LOOPDYN_NATIVE", "1") != "0" and model.c_source and compiler():
@@ -60,7 +75,7 @@ def _load(model):
                 path = build(model.c_source, Path(tempfile.mkdtemp(prefix="loopdyn-native-")))
             lib = Library(model, path)
     finally:
-        model._native = lib or False
+        slot.library = lib or False
 
 
 def build(source: str, folder: Path | None = None) -> Path:
@@ -102,10 +117,10 @@ class Library:
         n, m, mh, k = model.n, model.m, model.m_h, model.k
         self.n, self.m, self.m_h, self.k, self.p, self.nq = n, m, mh, k, n - m, n - mh
         vp, dbl, i32 = ctypes.c_void_p, ctypes.c_double, ctypes.c_int
-        lib.ld_forward_dynamics.argtypes = [i32, vp, vp, vp, vp, vp, vp, vp, vp, vp]
-        lib.ld_inverse_dynamics.argtypes = [i32, vp, vp, vp, vp, vp, vp, dbl, dbl, vp, vp, vp, vp, vp]
-        lib.ld_inverse_kinematics.argtypes = [i32, vp, vp, vp, vp, vp, vp, dbl, dbl, vp, vp, vp, vp, vp, vp, vp]
-        lib.ld_simulate.argtypes = [vp, vp]
+        lib.ld_forward_dynamics.argtypes = [vp, i32, vp, vp, vp, vp, vp, vp, vp, vp, vp]
+        lib.ld_inverse_dynamics.argtypes = [vp, i32, vp, vp, vp, vp, vp, vp, dbl, dbl, vp, vp, vp, vp, vp]
+        lib.ld_inverse_kinematics.argtypes = [vp, i32, vp, vp, vp, vp, vp, vp, dbl, dbl, vp, vp, vp, vp, vp, vp, vp]
+        lib.ld_simulate.argtypes = [vp, vp, vp]
         for f in (lib.ld_forward_dynamics, lib.ld_inverse_dynamics, lib.ld_inverse_kinematics, lib.ld_simulate):
             f.restype = i32
         self.Rhs = type("Rhs", (ctypes.Structure,), {"_fields_": [
@@ -125,6 +140,14 @@ class Library:
         lib.ld_sizes(sizes)
         if tuple(sizes[:4]) != (n, m, mh, k) or (sizes[4], sizes[5]) != (ctypes.sizeof(self.Rhs), ctypes.sizeof(self.Sim)):
             raise BuildError(f"{path}: the library does not match the model (sizes {tuple(sizes)})")
+
+        self.params = np.zeros(1)
+
+    def bind(self, p) -> "Library":
+        """This library evaluating with the parameters ``p`` (npar,): a view sharing the loaded code."""
+        view = copy.copy(self)
+        view.params = np.ascontiguousarray(np.append(np.asarray(p, dtype=float), 0.0))   # never empty
+        return view
 
     @staticmethod
     def indices(idx) -> np.ndarray:
@@ -195,7 +218,7 @@ class Library:
         tau = self._inputs(tau, N)
         qd, ud, bad = np.empty((N, self.n)), np.empty((N, self.n)), np.zeros(1, np.int32)
         ind, dep = self._split(ind_u, dep_u)        # named: a temporary would be freed
-        code = self.lib.ld_forward_dynamics(N, ptr(t), ptr(q), ptr(u), ptr(tau), ptr(ind), ptr(dep),
+        code = self.lib.ld_forward_dynamics(ptr(self.params), N, ptr(t), ptr(q), ptr(u), ptr(tau), ptr(ind), ptr(dep),
                                             ptr(qd), ptr(ud), ptr(bad))
         return CODES[code], qd, ud, int(bad[0])
 
@@ -210,7 +233,7 @@ class Library:
         tau, cond, bad = np.zeros((N, _sz(self.k))), np.full(N, np.nan), np.zeros(1, np.int32)
         ind, dep = self._split(ind_u, dep_u)
         growth, sign = np.full(N, np.inf), np.zeros(N)
-        code = self.lib.ld_inverse_dynamics(N, ptr(t), ptr(q), ptr(u), ptr(ud), ptr(ind), ptr(dep),
+        code = self.lib.ld_inverse_dynamics(ptr(self.params), N, ptr(t), ptr(q), ptr(u), ptr(ud), ptr(ind), ptr(dep),
                                             float(cond_limit if growth_limit is None else growth_limit),
                                             float(cond_limit), ptr(tau), ptr(cond), ptr(growth), ptr(sign), ptr(bad))
         return CODES[code], tau[:, :self.k], cond, int(bad[0]), growth, sign
@@ -228,7 +251,7 @@ class Library:
         res, bad = np.zeros(N), np.zeros(1, np.int32)
         ind, dep = self._split(ind, dep, "coordinates")
         growth, sign = np.full(N, np.inf), np.zeros(N)
-        code = self.lib.ld_inverse_kinematics(N, ptr(t), ptr(qi), ptr(ui), ptr(udi), ptr(ind), ptr(dep),
+        code = self.lib.ld_inverse_kinematics(ptr(self.params), N, ptr(t), ptr(qi), ptr(ui), ptr(udi), ptr(ind), ptr(dep),
                                               float(tol), float(cond_limit), ptr(q), ptr(u), ptr(ud), ptr(res),
                                               ptr(growth), ptr(sign), ptr(bad))
         return CODES[code], q, u, ud, res, int(bad[0]), growth, sign
@@ -248,4 +271,4 @@ class Library:
         return ctx
 
     def simulate(self, rhs, sim) -> str:
-        return CODES[self.lib.ld_simulate(ctypes.byref(rhs), ctypes.byref(sim))]
+        return CODES[self.lib.ld_simulate(ptr(self.params), ctypes.byref(rhs), ctypes.byref(sim))]

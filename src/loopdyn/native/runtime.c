@@ -4,10 +4,12 @@
 #include <time.h>
 
 /* Each driver takes its work arrays from one heap allocation per call (the n x n ones overflowed
- * the stack near n = 270); WITH_WORK(type, name, call) runs call with name pointing at them. */
-#define WITH_WORK(type, name, call) do {                               \
+ * the stack near n = 270); WITH_WORK(type, name, init, call) runs init, then call, with name
+ * pointing at them (init hands the parameters p to the work arrays that call the groups). */
+#define WITH_WORK(type, name, init, call) do {                         \
         type *name = malloc(sizeof(type));                             \
         if (!name) return LD_MEMORY;                                   \
+        init;                                                          \
         const int code_ = (call);                                      \
         free(name);                                                    \
         return code_;                                                  \
@@ -27,10 +29,10 @@ static int forward_dynamics(ld_work_t *w, int N, const double *t, const double *
     return LD_OK;
 }
 
-int ld_forward_dynamics(int N, const double *t, const double *q, const double *u, const double *tau,
-                        const int *ind_u, const int *dep_u, double *qd, double *ud, int *bad)
+int ld_forward_dynamics(const double *p, int N, const double *t, const double *q, const double *u,
+                        const double *tau, const int *ind_u, const int *dep_u, double *qd, double *ud, int *bad)
 {
-    WITH_WORK(ld_work_t, w, forward_dynamics(w, N, t, q, u, tau, ind_u, dep_u, qd, ud, bad));
+    WITH_WORK(ld_work_t, w, w->p = p, forward_dynamics(w, N, t, q, u, tau, ind_u, dep_u, qd, ud, bad));
 }
 
 /* The 1-norm (largest column sum) of an n x n matrix. */
@@ -51,6 +53,7 @@ typedef struct {
     double X[SZ(LD_M * (LD_P + 1))], B[SZ(LD_N * LD_P)], A[SZ(LD_P * LD_P)], Ainv[SZ(LD_P * LD_P)], r[LD_N];
     int piv[SZ(LD_P)];
     ld_factor_t F;
+    const double *p;
 } ld_id_work_t;
 
 static int inverse_dynamics(ld_id_work_t *w, int N, const double *t, const double *q, const double *u,
@@ -66,7 +69,7 @@ static int inverse_dynamics(ld_id_work_t *w, int N, const double *t, const doubl
         const double *qs = q + s * LD_N, *us = u + s * LD_N, *uds = ud + s * LD_N;
         double growth = 0.0;
         *bad = s;
-        ld_dynamics(qs, us, t[s], M, h, Q, J, bias, V, wk);
+        ld_dynamics(qs, us, t[s], w->p, M, h, Q, J, bias, V, wk);
         if (LD_M && eliminate(LD_M, J, NULL, ind_u, dep_u, X, &growth, &w->F)) return LD_SINGULAR;
         growth_out[s] = LD_M ? growth : 1.0;
         sign_out[s] = LD_M ? factor_sign(&w->F) : 1.0;
@@ -94,11 +97,11 @@ static int inverse_dynamics(ld_id_work_t *w, int N, const double *t, const doubl
     return LD_OK;
 }
 
-int ld_inverse_dynamics(int N, const double *t, const double *q, const double *u, const double *ud,
-                        const int *ind_u, const int *dep_u, double growth_limit, double cond_limit, double *tau,
-                        double *cond, double *growth, double *sign, int *bad)
+int ld_inverse_dynamics(const double *p, int N, const double *t, const double *q, const double *u,
+                        const double *ud, const int *ind_u, const int *dep_u, double growth_limit, double cond_limit,
+                        double *tau, double *cond, double *growth, double *sign, int *bad)
 {
-    WITH_WORK(ld_id_work_t, w, inverse_dynamics(w, N, t, q, u, ud, ind_u, dep_u, growth_limit, cond_limit, tau, cond,
+    WITH_WORK(ld_id_work_t, w, w->p = p, inverse_dynamics(w, N, t, q, u, ud, ind_u, dep_u, growth_limit, cond_limit, tau, cond,
                                                 growth, sign, bad));
 }
 
@@ -129,7 +132,7 @@ static int inverse_kinematics(ld_ik_work_t *work, int N, const double *t, const 
         for (int j = 0; j < LD_P; j++) qs[ind[j]] = qi[s * LD_P + j];
         res[s] = 0.0;
         if (LD_MH && newton(&work->chain, qs, t[s], dep, tol, 50, res + s, 100.0 * tol)) return LD_NEWTON;
-        ld_velocity(qs, t[s], J, w, V, wk);
+        ld_velocity(qs, t[s], work->chain.p, J, w, V, wk);
         if (LD_M && eliminate(LD_M, J, w, ind, dep, X, &growth, F)) return LD_SINGULAR;
         growth_out[s] = LD_M ? growth : 1.0;
         sign_out[s] = LD_M ? factor_sign(F) : 1.0;
@@ -141,7 +144,7 @@ static int inverse_kinematics(ld_ik_work_t *work, int N, const double *t, const 
             us[dep[i]] = v;
         }
         if (!LD_M) continue;
-        ld_bias(qs, us, t[s], bias);
+        ld_bias(qs, us, t[s], work->chain.p, bias);
         for (int i = 0; i < LD_M; i++) {
             double v = -bias[i];
             for (int j = 0; j < LD_P; j++) v -= J[i * LD_N + ind[j]] * udi[s * LD_P + j];
@@ -154,11 +157,11 @@ static int inverse_kinematics(ld_ik_work_t *work, int N, const double *t, const 
     return LD_OK;
 }
 
-int ld_inverse_kinematics(int N, const double *t, const double *qi, const double *ui, const double *udi,
-                          const int *ind, const int *dep, double tol, double cond_limit,
+int ld_inverse_kinematics(const double *p, int N, const double *t, const double *qi, const double *ui,
+                          const double *udi, const int *ind, const int *dep, double tol, double cond_limit,
                           double *q, double *u, double *ud, double *res, double *growth, double *sign, int *bad)
 {
-    WITH_WORK(ld_ik_work_t, w, inverse_kinematics(w, N, t, qi, ui, udi, ind, dep, tol, cond_limit, q, u, ud, res, growth,
+    WITH_WORK(ld_ik_work_t, w, w->chain.p = p, inverse_kinematics(w, N, t, qi, ui, udi, ind, dep, tol, cond_limit, q, u, ud, res, growth,
                                                   sign, bad));
 }
 
@@ -215,7 +218,7 @@ static double coordinate_growth(ld_rhs_t *c, ld_sim_work_t *w, double t)
 {
     double g = INFINITY;
     if (!LD_MH) return 0.0;
-    ld_position(c->q, t, w->f, w->Phi);
+    ld_position(c->q, t, w->d.p, w->f, w->Phi);
     return eliminate(LD_MH, w->Phi, NULL, c->ind_q, c->dep_q, w->X, &g, &w->F) ? INFINITY : g;
 }
 
@@ -378,9 +381,9 @@ static int simulate(ld_rhs_t *c, ld_sim_t *s, ld_sim_work_t *w)
  * its minimum, LD_SINGULAR/LD_NEWTON when an accepted state cannot be completed.  The state is
  * always an accepted one on return, so the caller may go on from it: a run paused and resumed
  * takes the same steps as one that is not. */
-int ld_simulate(ld_rhs_t *c, ld_sim_t *s)
+int ld_simulate(const double *p, ld_rhs_t *c, ld_sim_t *s)
 {
-    WITH_WORK(ld_sim_work_t, w, simulate(c, s, w));
+    WITH_WORK(ld_sim_work_t, w, (w->d.p = p, w->x.p = p), simulate(c, s, w));
 }
 
 int ld_sizes(int *out)

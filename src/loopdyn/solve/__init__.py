@@ -1,5 +1,6 @@
 """Numeric solvers: functions of a NumericModel returning plain result objects."""
 from .assembly import assemble
+from .designs import assemble_designs
 from .initial import InitialState, initial_state
 from .direct import SimulationResult, forward_dynamics, simulate
 from .inverse import InverseDynamicsResult, KinematicsResult, inverse_dynamics, inverse_kinematics
@@ -12,7 +13,7 @@ from .workspace import Workspace, workspace
 
 __all__ = ["Approach", "Dexterity", "InitialState", "InverseDynamicsResult", "Jacobians", "KinematicsResult",
            "MobilityReport", "Partition", "Reactions", "SimulationResult", "Singularities", "SingularityReport",
-           "Workspace", "accelerations", "assemble", "characteristic_length", "choose_independent", "dexterity",
+           "Workspace", "accelerations", "assemble", "assemble_designs", "characteristic_length", "choose_independent", "dexterity",
            "forward_dynamics", "global_conditioning_index", "initial_state", "inverse_dynamics", "inverse_kinematics",
            "jacobians", "mobility", "partition", "reaction_forces", "reactions", "simulate", "singularities",
            "singularity", "velocities", "workspace"]

@@ -6,8 +6,10 @@ import numpy as np
 from ..errors import AssemblyError, ModelError
 from ..numerics import newton
 from .partition import complement, resolve_indices
+from .parameters import takes_params
 
 
+@takes_params
 def assemble(model, q_guess=None, fixed=(), t=0.0, tol=1e-12, max_iter=50) -> np.ndarray:
     """A configuration ``q`` (n,) with ``f(q, t) = 0``, keeping the ``fixed`` coordinates at their
     guessed values.  The branch is the one Newton reaches from ``q_guess`` (default: the model's

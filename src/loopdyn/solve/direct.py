@@ -40,6 +40,7 @@ from ..numerics import newton, row_scaled
 from . import extended
 from .initial import InitialState, initial_state
 from .partition import best_dependent, choose_independent, complement, growth, partition, resolve_indices
+from .parameters import takes_params
 
 
 _METHODS = {"DOP853": DOP853, "RK45": RK45, "RK23": RK23, "Radau": Radau, "BDF": BDF, "LSODA": LSODA}
@@ -176,6 +177,7 @@ def mass_conditioning(model, q, u, ind_u, t=0.0) -> float:
     return float(s[0] / s[-1]) if s[-1] > 0 else np.inf
 
 
+@takes_params
 def forward_dynamics(model, q, u, tau=None, t=0.0, independent=None):
     """``u̇`` (n,) at one consistent state under inputs ``tau`` (k,): eq. (20).
 
@@ -276,6 +278,7 @@ def _segment(model, rhs, solver, t1, limit, rec, report, min_step=0.0):
     return "finished", "reached the end of the interval"
 
 
+@takes_params
 def simulate(model, t_span, q0=None, u0=None, tau=None, t_eval=None, method="DOP853", rtol=1e-10, atol=1e-12,
              independent=None, cond_limit=4.0, max_step=np.inf, progress=None, backend="auto",
              project=False, max_nfev=1_000_000) -> SimulationResult:

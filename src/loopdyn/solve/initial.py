@@ -22,6 +22,7 @@ from ..errors import AssemblyError, InconsistentStateError, ModelError
 from ..numerics import newton, rank
 from ..numerics import scale as size_of
 from .partition import best_dependent, complement
+from .parameters import takes_params
 
 TOL = 1e-9          # given values within this (relative to their size) of the constraints are consistent
 
@@ -137,6 +138,7 @@ def _speeds(model, q, given, t, project):
     _refuse(model, "speed", given, nearest, float(np.linalg.norm(J @ u + w)))
 
 
+@takes_params
 def initial_state(model, q0=None, u0=None, t=0.0, project=False) -> InitialState:
     """The consistent state ``(q, u)`` at ``t`` [s] from the values given (see the module).
 

@@ -13,6 +13,7 @@ from . import singular
 from .assembly import assemble
 from .reactions import reaction_forces
 from .partition import GROWTH_LIMIT, accelerations, complement, default_independent, partition, resolve_indices
+from .parameters import takes_params
 
 
 @dataclass(frozen=True)
@@ -62,6 +63,7 @@ class InverseDynamicsResult:
         return out
 
 
+@takes_params
 def inverse_kinematics(model, trajectory, times, q_guess=None, progress=None, allow_singular=False,
                        cond_limit=GROWTH_LIMIT, allow_limits=False) -> KinematicsResult:
     """Solve all coordinates, speeds and accelerations along ``trajectory`` sampled at ``times``.
@@ -135,6 +137,7 @@ def _first_violation(kind, names, units, x, lo, hi, times, allow) -> np.ndarray:
     return bad.any(axis=-1)
 
 
+@takes_params
 def inverse_dynamics(model, t, q=None, u=None, ud=None, independent=None, cond_limit=GROWTH_LIMIT,
                      allow_singular=False, growth_limit=GROWTH_LIMIT, allow_limits=False,
                      reactions=False) -> InverseDynamicsResult:

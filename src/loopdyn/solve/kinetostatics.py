@@ -46,6 +46,7 @@ from ..numerics import solve_regular
 from .assembly import assemble
 from .partition import GROWTH_LIMIT, growth_and_sign, partition
 from .singular import crossed
+from .parameters import takes_params
 
 KINDS = ("type I", "type II", "constraint")
 
@@ -172,6 +173,7 @@ def _others(model, ind) -> list:
     return [i for i in range(model.n) if i not in ind]
 
 
+@takes_params
 def characteristic_length(model) -> float:
     """The default characteristic length [m]: the largest distance of the model's points (frame
     origins and centres of mass) from their centroid at the reference assembly (the guess where
@@ -204,6 +206,7 @@ def _velocity(model, q, t):
     return model.velocity(q, t)[:2]
 
 
+@takes_params
 def jacobians(model, q, t=0.0) -> Jacobians:
     """The two-Jacobian form, ``J_inv`` and ``J_fwd`` at ``q`` (n,) or (N, n), time ``t`` [s]
     (see the module docstring for the elimination and the type I/II mapping)."""
@@ -253,6 +256,7 @@ def _closeness(A):
     return np.where(s[..., 0] > 0, s[..., -1] / np.where(s[..., 0] > 0, s[..., 0], 1.0), 0.0)
 
 
+@takes_params
 def singularity(model, q, t=0.0, length=None) -> SingularityReport:
     """Closeness to type I, type II and constraint singularities at ``q`` (n,) or (N, n).
 
@@ -269,6 +273,7 @@ def singularity(model, q, t=0.0, length=None) -> SingularityReport:
     return SingularityReport(type1, type2, constraint, kind, L)
 
 
+@takes_params
 def singularities(model, kinematics, length=None) -> Singularities:
     """Singularities along a :class:`KinematicsResult`: per type the closest approach (value,
     sample, time) and the crossings between samples, detected by a sign change of the block's
@@ -288,6 +293,7 @@ def singularities(model, kinematics, length=None) -> Singularities:
     return Singularities(report, np.asarray(t), *out)
 
 
+@takes_params
 def dexterity(model, q, t=0.0, length=None) -> Dexterity:
     """κ, local conditioning index, manipulability and per-actuator transmission ratios at ``q``
     (n,) or (N, n) (see :class:`Dexterity`; ``length`` [m] homogenises as in the module docstring)."""
@@ -307,6 +313,7 @@ def dexterity(model, q, t=0.0, length=None) -> Dexterity:
                      np.linalg.norm(J_inv_h, axis=-1), L)
 
 
+@takes_params
 def global_conditioning_index(model, qs, t=0.0, length=None) -> float:
     """The global conditioning index: the mean of 1/κ over configurations ``qs`` (N, n) that
     sample the workspace uniformly (the discrete form of ``∫ 1/κ dW / ∫ dW``); in [0, 1]."""

@@ -7,6 +7,7 @@ import numpy as np
 
 from .. import numerics
 from .assembly import assemble
+from .parameters import takes_params
 
 
 @dataclass(frozen=True)
@@ -46,6 +47,7 @@ def _null_space(J, rank) -> np.ndarray:
     return np.linalg.svd(J)[2][rank:].T
 
 
+@takes_params
 def mobility(model, q=None, t=0.0) -> MobilityReport:
     """Measure ``p = n - rank J`` and the end-effector's mobility at ``q`` (default: reference assembly)."""
     q = assemble(model, model.guess if q is None else q, t=t) if model.m_h else np.asarray(

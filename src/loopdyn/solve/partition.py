@@ -12,6 +12,7 @@ import scipy.linalg
 
 from ..errors import ModelError, SingularConfigurationError
 from ..numerics import row_scaled, solve_regular
+from .parameters import takes_params
 
 # a dependent speed a million times an independent one (1e6 rad/s for 1 m/s, or for 1 rad/s) is no
 # real motion: past it a partition counts as singular (the five-bar's legs stretched on the
@@ -86,6 +87,7 @@ def best_dependent(J: np.ndarray, m: int) -> list:
     return sorted(int(i) for i in piv[:m])
 
 
+@takes_params
 def choose_independent(model, q, t=0.0, prefer=None) -> list:
     """An independent set of speeds at ``q``: ``prefer`` (names) when ``Ĵ`` is well conditioned there,
     otherwise the best-conditioned set found by pivoted QR."""
@@ -138,6 +140,7 @@ def _solve_dependent(J, dep, rhs, q, what="Ĵ (dependent-speed block of J)", nam
     return np.linalg.solve(Jhat, rhs), g
 
 
+@takes_params
 def partition(model, q, independent, t=0.0, check=True) -> Partition:
     """``B`` and ``d`` of eq. (12) at ``q`` (n,) or (N, n) for the named independent speeds.
 
@@ -158,12 +161,14 @@ def partition(model, q, independent, t=0.0, check=True) -> Partition:
     return Partition(tuple(ind), tuple(dep), B, d, g)
 
 
+@takes_params
 def velocities(model, q, u_ind, independent, t=0.0) -> np.ndarray:
     """All speeds ``u`` (…, n) from the independent ones ``ū`` (…, p): eq. (12)."""
     P = partition(model, q, independent, t)
     return np.einsum("...ij,...j->...i", P.B, np.asarray(u_ind, dtype=float)) + P.d
 
 
+@takes_params
 def accelerations(model, q, u, ud_ind, independent, t=0.0, check=True) -> np.ndarray:
     """All ``u̇`` (…, n) from the independent ones: ``J u̇ + (J̇u + ẇ) = 0``; ``check`` as in
     :func:`partition`."""

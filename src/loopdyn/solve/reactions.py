@@ -33,6 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .direct import forward_dynamics
+from .parameters import takes_params
 
 _POSITION = {"x": 0, "y": 1, "z": 2}
 
@@ -66,6 +67,7 @@ def multipliers(model, t, q, u, ud, tau) -> tuple:
     return lam, residual
 
 
+@takes_params
 def reaction_forces(model, t, q, u, ud, tau) -> Reactions:
     """:class:`Reactions` at samples ``t`` (N,), ``q``, ``u``, ``ud`` (N, n), ``tau`` (N, k)."""
     t = np.atleast_1d(np.asarray(t, dtype=float))
@@ -100,6 +102,7 @@ def _rotation(model, frame, q, t) -> np.ndarray:
     return model.rotations(q, t)[..., model.rotation_frames.index(frame), :, :]
 
 
+@takes_params
 def reactions(model, result, independent=None) -> Reactions:
     """The constraint forces along a :class:`~loopdyn.SimulationResult` (``u̇`` from eq. (20) at
     each sample, :func:`~loopdyn.forward_dynamics`) or an inverse-dynamics result (its ``ud``)."""

@@ -24,6 +24,7 @@ from ..numerics import newton, newton_batch
 from .assembly import assemble
 from . import singular
 from .partition import complement, partition, resolve_indices
+from .parameters import takes_params
 
 FREE_CLOSENESS = 1e-2      # a point this close to a type I or II singularity is not "free"
 
@@ -167,6 +168,7 @@ def _signs(model, q, ind, t):
     return singular.scan(model, q, np.full(len(q), float(t)), ind)[1] if len(q) else np.zeros(0)
 
 
+@takes_params
 def workspace(model, axes, fixed=None, t=0.0, closeness=FREE_CLOSENESS, progress=None,
               wrench=None) -> Workspace:
     """The workspace on a grid of end-effector coordinates (see the module).
