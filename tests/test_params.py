@@ -67,7 +67,7 @@ def test_no_build_for_a_new_design(monkeypatch):
     traj = examples.rss_ppap_trajectory()
     run = ld.inverse_dynamics(other, ld.inverse_kinematics(other, traj, t))
     compiled = ld.compile(nominal.symbolic, {"l": 0.32, "m_B": 0.6})
-    compiled._library.library = False                    # no native library: NumPy throughout
+    compiled._shared.library = False                    # no native library: NumPy throughout
     ref = ld.inverse_dynamics(compiled, ld.inverse_kinematics(compiled, traj, t))
     assert np.abs(run.tau - ref.tau).max() <= 1e-9 * np.abs(ref.tau).max()
     base = ld.inverse_dynamics(nominal, ld.inverse_kinematics(nominal, traj, t))

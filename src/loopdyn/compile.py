@@ -26,7 +26,6 @@ from sympy.printing.pycode import PythonCodePrinter
 from .derive.model import SymbolicModel, coordinate_index
 from .errors import ModelError
 from .native.codegen import NATIVE_GROUPS, c_function, c_source
-from .native.library import Slot
 
 # The functions the code generator prints, identically on every path (batched NumPy, scalar
 # Python, C in double and long double), by their SymPy names.  Model files offer the same ones
@@ -315,6 +314,18 @@ def _limits(model: SymbolicModel) -> tuple:
     return limits, np.array([np.inf if b is None else b for b in bounds], dtype=float)
 
 
+class _Shared:
+    """What the :meth:`~NumericModel.with_params` copies of one model share: the loaded C library
+    (None: not loaded yet, False: there is none), the symbolic model once unpickled, and ``memo``,
+    facts of the equations that no parameter value changes (which coordinates the inputs drive)."""
+
+    def __init__(self, symbolic=None):
+        self.library, self.symbolic, self.memo = None, symbolic, {}
+
+    def __getstate__(self):           # the library is loaded again, the symbolic model travels pickled
+        return {"library": None, "symbolic": None, "memo": {}}
+
+
 class NumericModel:
     """Fast numeric functions of ``(q, u, t)`` with parameters fixed.
 
@@ -323,7 +334,7 @@ class NumericModel:
     """
 
     def __init__(self, model: SymbolicModel, params: dict | None = None):
-        self._symbolic, self._symbolic_pickle = model, None
+        self._shared, self._symbolic_pickle = _Shared(model), None
         self.name = model.name
         self.coordinate_names = model.coordinate_names
         self.speed_names = [str(u) for u in model.speeds]
@@ -374,7 +385,7 @@ class NumericModel:
         if self.rotation_frames:
             group("rotations", [("rotations", sp.Matrix.vstack(*model.rotations.values()), mat)], False)
         self.c_source = c_source(self, c_functions)
-        self._library, self._native = Slot(), None
+        self._native = None
 
     def __getstate__(self):
         """Pickled as data: the generated sources, not the functions (see :mod:`loopdyn.cache`).
@@ -384,9 +395,12 @@ class NumericModel:
         state = dict(self.__dict__)
         state["_groups"] = {k: g.data() for k, g in self._groups.items()}
         state["_native"] = None                       # a loaded library is rebuilt from c_source
-        if state["_symbolic"] is not None:
-            state["_symbolic_pickle"] = pickle.dumps(state["_symbolic"], protocol=pickle.HIGHEST_PROTOCOL)
-        state["_symbolic"] = None
+        if self._symbolic_pickle is None:              # pickled once for every copy of the model
+            memo = self._shared.memo
+            if "symbolic_pickle" not in memo:
+                memo["symbolic_pickle"] = pickle.dumps(self._shared.symbolic, protocol=pickle.HIGHEST_PROTOCOL)
+            state["_symbolic_pickle"] = memo["symbolic_pickle"]
+        state.pop("_nominal_assembly", None)
         return state
 
     def __setstate__(self, state):
@@ -397,9 +411,9 @@ class NumericModel:
     @property
     def symbolic(self) -> SymbolicModel:
         """The :class:`SymbolicModel` this was compiled from."""
-        if self._symbolic is None:
-            self._symbolic = pickle.loads(self._symbolic_pickle)   # loopdyn's own bytes, see __getstate__
-        return self._symbolic
+        if self._shared.symbolic is None:
+            self._shared.symbolic = pickle.loads(self._symbolic_pickle)   # loopdyn's own bytes, see __getstate__
+        return self._shared.symbolic
 
     @staticmethod
     def _parameter_values(model, overrides):

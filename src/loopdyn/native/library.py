@@ -42,7 +42,7 @@ def native(model):
     and shared by every :meth:`~loopdyn.NumericModel.with_params` copy; None without a compiler,
     without a C form of the model, or with ``LOOPDYN_NATIVE=0``."""
     if model._native is None:
-        slot = model._library
+        slot = model._shared
         with _BUILDING:                  # one build per model, whichever thread asks first
             if slot.library is None:
                 _load(model, slot)
@@ -51,17 +51,6 @@ def native(model):
 
 
 _BUILDING = threading.Lock()
-
-
-class Slot:
-    """The one library of a generated source, shared by the models that evaluate it with their
-    own parameters (None: not loaded yet, False: there is none)."""
-
-    def __init__(self):
-        self.library = None
-
-    def __getstate__(self):              # a loaded library is rebuilt (or found on disk) after pickling
-        return {"library": None}
 
 
 def _load(model, slot):

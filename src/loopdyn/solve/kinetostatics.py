@@ -134,8 +134,15 @@ class Dexterity:
 
 def _driven(model):
     """The coordinates the inputs drive directly (a joint actuator on one coordinate: its column
-    of ``Q`` a unit vector), in input order; None unless every input drives its own."""
-    Q = model.symbolic.Q
+    of ``Q`` a unit vector), in input order; None unless every input drives its own.  Read from
+    the symbolic ``Q`` once per model (every design of it shares the answer)."""
+    memo = model._shared.memo
+    if "driven" not in memo:
+        memo["driven"] = _driven_by(model.symbolic.Q)
+    return memo["driven"]
+
+
+def _driven_by(Q):
     out = []
     for j in range(Q.shape[1]):
         nonzero = [i for i in range(Q.shape[0]) if Q[i, j] != 0]
