@@ -5,6 +5,7 @@ of the independent coordinates, which is what :meth:`Trajectory.sample` returns.
 """
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -29,16 +30,7 @@ class Trajectory:
         """From SymPy expressions in ``t``, differentiated exactly (``{'q2': 2*pi*t}``)."""
         t = t if t is not None else sp.Symbol("t", real=True)
         names = tuple(exprs)
-        X = [sp.sympify(exprs[k]) for k in names]
-        fns = [sp.lambdify(t, [sp.diff(x, t, order) for x in X], "numpy") for order in range(3)]
-
-        def wrap(fn):
-            def call(times):
-                times = np.asarray(times, dtype=float)
-                cols = [np.broadcast_to(np.asarray(c, dtype=float), times.shape) for c in fn(times)]
-                return np.stack(cols, axis=-1)
-            return call
-        return cls(names, *(wrap(f) for f in fns), duration=duration)
+        return cls(names, *_lambdified(tuple(sp.sympify(exprs[k]) for k in names), t), duration=duration)
 
     @classmethod
     def from_spec(cls, spec, t: sp.Symbol | None = None) -> "Trajectory":
@@ -48,6 +40,19 @@ class Trajectory:
     def sample(self, times):
         """``(q̄, q̄̇, q̄̈)``, each (N, p), at ``times`` (N,)."""
         return self.position(times), self.velocity(times), self.acceleration(times)
+
+
+@functools.lru_cache(maxsize=64)
+def _lambdified(X: tuple, t) -> tuple:
+    """Position, velocity and acceleration functions of the expressions ``X`` in ``t``: built once
+    per motion (the derivatives and lambdify take ~0.1 s; a sweep asks for every chunk)."""
+    def wrap(fn):
+        def call(times):
+            times = np.asarray(times, dtype=float)
+            cols = [np.broadcast_to(np.asarray(c, dtype=float), times.shape) for c in fn(times)]
+            return np.stack(cols, axis=-1)
+        return call
+    return tuple(wrap(sp.lambdify(t, [sp.diff(x, t, order) for x in X], "numpy")) for order in range(3))
 
 
 def quintic(sigma):
