@@ -3,7 +3,8 @@
 When lengths change, Newton from the nominal guess may land on another branch (the five-bar's
 elbows flip inwards).  The assembly of the nominal design is instead carried to each new design
 by continuation in the parameters, ``p(s) = p₀ + s (p₁ - p₀)`` for ``s`` in ``STEPS`` steps from
-0 to 1, holding the independent coordinates of a partition chosen at the nominal assembly; a
+0 to 1, holding the independent coordinates of a partition chosen at the nominal assembly (the
+actuators where they are one); a
 change of sign of ``det Ĵ`` (that partition's dependent block of ``∂f/∂q``, rows scaled) on the
 way means a singular configuration was crossed, so the branch is not the nominal one: refused.
 A design the held coordinates cannot reach is retried with every coordinate free (minimum-norm
@@ -16,7 +17,7 @@ import numpy as np
 from ..errors import AssemblyError
 from ..numerics import newton_batch, row_scaled
 from .assembly import assemble
-from .partition import best_dependent, complement
+from .partition import best_dependent, complement, default_independent
 
 STEPS = 8
 TOL = 1e-10                 # |f| accepted at each step of the continuation
@@ -42,7 +43,7 @@ def assemble_designs(model, P, t=0.0):
     q0, dep = _nominal(model, t)
     if not model.m_h:
         return np.tile(q0, (D, 1)), np.ones(D, bool), [""] * D
-    q, why = _continue(model, q0, P, complement(model.n, dep), dep, t)
+    q, why = _continue(model, q0, P, dep, dep, t)
     retry = np.flatnonzero(why == "unreachable")
     if retry.size:                             # the held coordinates out of reach: let them move
         q[retry], why[retry] = _continue(model, q0, P[retry], list(range(model.n)), dep, t)
@@ -63,9 +64,19 @@ def _nominal(model, t):
     memo = model.__dict__.get("_nominal_assembly")
     if memo is None or memo[0] != key:
         q0 = assemble(model, t=t)
-        dep = best_dependent(model.position(q0, t)[1], model.m_h) if model.m_h else []
+        dep = _dependent(model, q0, t)
         model._nominal_assembly = memo = (key, q0, dep)
     return memo[1], memo[2]
+
+
+def _dependent(model, q0, t) -> list:
+    """The coordinates left free on the way: all but the actuators where they are a partition (a
+    parallel robot's configuration follows from them), else the best-conditioned block of ``∂f/∂q``."""
+    if not model.m_h:
+        return []
+    if model.m == model.m_h:
+        return complement(model.n, default_independent(model, q0, t))
+    return best_dependent(model.position(q0, t)[1], model.m_h)
 
 
 def _continue(model, q0, P, free, dep, t):
