@@ -27,6 +27,7 @@ FLAGS = ["-O2", "-std=c99", "-fPIC", "-shared", "-Werror=implicit-function-decla
 CODES = {0: "ok", 1: "failed", 2: "condition", 3: "full", 4: "singular", 5: "newton", 6: "pause", 7: "budget",
          8: "memory"}
 _D = ctypes.POINTER(ctypes.c_double)
+builds = loads = 0              # libraries compiled and loaded by this process (read by tests and benchmarks)
 
 
 class BuildError(LoopdynError, RuntimeError):
@@ -63,6 +64,8 @@ def _load(model, slot):
             except OSError:              # an unwritable cache folder: a build for this process only
                 path = build(model.c_source, Path(tempfile.mkdtemp(prefix="loopdyn-native-")))
             lib = Library(model, path)
+            global loads
+            loads += 1
     finally:
         slot.library = lib or False
 
@@ -79,6 +82,8 @@ def build(source: str, folder: Path | None = None) -> Path:
     with tempfile.TemporaryDirectory(dir=folder) as tmp:
         src, out = Path(tmp) / "model.c", Path(tmp) / "model.so"
         src.write_text(source)
+        global builds
+        builds += 1
         run = subprocess.run([cc, *FLAGS, "-o", str(out), str(src), "-lm"], capture_output=True, text=True)
         if run.returncode:
             raise BuildError(f"{cc} failed on the generated source:\n{run.stderr[-2000:]}")
