@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import AssemblyError
-from ..numerics import newton_batch, row_scaled
+from ..numerics import newton, newton_batch, row_scaled
 from .assembly import assemble
 from .partition import best_dependent, complement, default_independent
 
@@ -92,11 +92,21 @@ def _continue(model, q0, P, free, dep, t):
         if not live.size:
             break
         Ps = p0 + s * (P[live] - p0)
-        q[live], res = newton_batch(model, q[live], free, t, params=Ps)
-        Phi = model.position(q[live], t, params=Ps)[1]
+        q[live], res, Phi = _newton(model, q[live], free, t, Ps)
         why[live[~(res <= TOL)]] = "unreachable"
         why[live[(res <= TOL) & (_sign(Phi, dep) != sign0)]] = "branch"
     return q, why
+
+
+def _newton(model, q, free, t, Ps):
+    """``(q, |f|, ∂f/∂q)`` after Newton for each design (rows of ``Ps``); one design goes through
+    the scalar path (a single with_params carry: 20 ms batched, 2 ms so)."""
+    if len(Ps) == 1:
+        view = model.with_params(Ps[0], guess=model.guess)
+        q1, r, _ = newton(view, q[0], free, t, max_iter=30)
+        return q1[None], np.array([r]), view.position(q1, t)[1][None]
+    q, res = newton_batch(model, q, free, t, params=Ps)
+    return q, res, model.position(q, t, params=Ps)[1]
 
 
 def _sign(Phi, dep):
