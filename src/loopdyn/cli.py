@@ -499,14 +499,39 @@ def cmd_plot(args) -> int:
 def cmd_animate(args) -> int:
     from .plot import animate, check_animation, configurations, read_results
     console = _Console(args.quiet)
-    out = _writable(check_animation(args.out, args.fps, args.every), "--out")
+    if not (args.out or args.html):
+        raise BadInput("give --out (a .gif or .mp4) or --html (an interactive page), or both")
+    every = 1 if args.every is None else args.every          # checked here; None passed on: real time
+    out = _writable(check_animation(args.out, args.fps, every), "--out") if args.out else None
+    page = _writable(_html_path(args.html), "--html") if args.html else None
     read_results(args.results)
     mech, model = _model(args, console)
     t, q = configurations(model, args.results)
-    frames = console.run("animation", animate, model, t, q, out, fps=args.fps, every=args.every)
-    print(f"animate: {frames} frames of {mech.name} ({len(model.segments)} segments) -> {out}")
+    if page is not None:
+        _animate_html(console, model, t, q, page, every)
+    if out is not None:
+        frames = console.run("animation", animate, model, t, q, out, fps=args.fps, every=args.every,
+                             progress=console.say)
+        print(f"animate: {frames} frames of {mech.name} ({len(model.segments)} segments) at {args.fps} "
+              f"frames/s over {t[-1] - t[0]:g} s -> {out} ({_size(out)})")
     print(f"  stages: {console.timings()}")
     return 0
+
+
+def _html_path(text) -> Path:
+    from .interactive import check_html
+    return check_html(text)
+
+
+def _animate_html(console, model, t, q, page, every) -> None:
+    from .interactive import write_html
+    frames = console.run("interactive page", write_html, model, t, q, page, every=every)
+    print(f"animate: {frames} frames of {model.name} ({len(model.segments)} segments) -> {page} "
+          f"({_size(page)}; open it in a browser)")
+
+
+def _size(path) -> str:
+    return f"{Path(path).stat().st_size / 1e6:.1f} MB"
 
 
 def _demo_folder(out: Path) -> Path:
@@ -729,12 +754,15 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument("--path", help="three coordinates for a 3-D path (Fig. 5)")
     pl.add_argument("--title")
     pl.add_argument("--out", required=True, help="PNG, SVG or PDF")
-    a = _sub(sub, "animate", cmd_animate, "stick-figure animation of a result to GIF or MP4",
-             "loopdyn animate slider_crank run.csv --out run.gif")
+    a = _sub(sub, "animate", cmd_animate, "stick-figure animation of a result to GIF or MP4, or an interactive 3-D page",
+             "loopdyn animate slider_crank run.csv --out run.gif --html run.html")
     a.add_argument("results", help="a CSV with the model's coordinates")
-    a.add_argument("--out", required=True, help=".gif or .mp4 (MP4 needs ffmpeg)")
-    a.add_argument("--fps", type=int, default=20, help="frames per second, at least 1 (default: %(default)s)")
-    a.add_argument("--every", type=int, default=1, help="use every N-th sample (default: %(default)s)")
+    a.add_argument("--out", help=".gif or .mp4 (MP4 needs ffmpeg)")
+    a.add_argument("--html", help="an interactive 3-D page (.html, self-contained; needs loopdyn[html]): rotate, "
+                                  "zoom, play/pause, a time slider, one frame per sample")
+    a.add_argument("--fps", type=int, default=20, help="GIF/MP4 frames per second, at least 1 (default: %(default)s)")
+    a.add_argument("--every", type=int, help="use every N-th sample (default: the page every sample; the GIF/MP4 "
+                                             "the stride that plays in real time at --fps)")
     w = _sub(sub, "workspace", cmd_workspace, "reachable workspace on the reference branch, its singularity "
              "closeness and dexterity over a grid",
              "loopdyn workspace five_bar --grid x=-0.3:0.3:201 --grid y=0:0.5:201 --out ws.png")

@@ -95,36 +95,34 @@ def stick_figure(model, q, t=0.0) -> np.ndarray:
     return np.stack([P[..., a, :], P[..., b, :]], axis=-2)
 
 
-def animate(model, t, q, path, fps: int = 20, every: int = 1) -> int:
+def real_time_every(t, fps: int) -> int:
+    """The sample stride ``every`` that plays samples at times ``t`` (N,) [s] in real time at
+    ``fps`` frames per second (at least 1: samples coarser than a frame are each shown once)."""
+    dt = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
+    return max(1, int(round(1.0 / (fps * dt)))) if dt > 0 else 1
+
+
+def animate(model, t, q, path, fps: int = 20, every: int | None = None, progress=None) -> int:
     """Stick-figure animation of ``q`` (N, n) at times ``t`` (N,) to GIF (Pillow) or MP4 (ffmpeg).
 
-    Planar motions are drawn in their plane, spatial ones in 3-D.  Returns the frame count.
+    ``every``: use every N-th sample; default (None) the stride that plays in real time at
+    ``fps`` (:func:`real_time_every`).  Planar motions are drawn in their plane, spatial ones in
+    3-D, both with equal scales on every axis.  ``progress`` (a callable taking a line) hears of
+    every tenth of the frames.  Returns the frame count.
     """
     from matplotlib import animation
 
+    every = real_time_every(t, fps) if every is None else every
     path = check_animation(path, fps, every)
     seg = stick_figure(model, q[::every], t[::every])
     times = np.asarray(t)[::every]
-    pts = seg.reshape(-1, 3)
-    planar = np.ptp(pts[:, 2]) < 1e-9 * max(1.0, np.ptp(pts))
-    lo, hi = pts.min(axis=0), pts.max(axis=0)
-    pad = 0.05 * max(np.ptp(pts, axis=0).max(), 1e-3)
-    fig = plt.figure(figsize=(5.6, 5.0))
-    ax = fig.add_subplot() if planar else fig.add_subplot(projection="3d")
+    fig, ax, planar = _stick_axes(seg.reshape(-1, 3))
     style = dict(color="tab:blue", marker="o", lw=2, ms=3, mfc="k", mec="k")
     lines = [ax.plot([], [], **style)[0] if planar else ax.plot([], [], [], **style)[0]
              for _ in range(seg.shape[1])]
-    ax.set_xlim(lo[0] - pad, hi[0] + pad)
-    ax.set_ylim(lo[1] - pad, hi[1] + pad)
-    if planar:
-        ax.set_aspect("equal")
-    else:
-        ax.set_zlim(lo[2] - pad, hi[2] + pad)
-        ax.set_box_aspect(hi - lo + 2 * pad)
-        ax.set_zlabel("z0 [m]")
-    ax.set_xlabel("x0 [m]")
-    ax.set_ylabel("y0 [m]")
     label = ax.set_title("")
+    say = progress or (lambda msg: None)
+    tenth = max(1, len(seg) // 10)
 
     def draw(k):
         for line, s in zip(lines, seg[k]):
@@ -132,9 +130,11 @@ def animate(model, t, q, path, fps: int = 20, every: int = 1) -> int:
             if not planar:
                 line.set_3d_properties(s[:, 2])
         label.set_text(f"{model.name}   t = {times[k]:.3f} s")
+        if (k + 1) % tenth == 0 or k + 1 == len(seg):
+            say(f"animation: frame {k + 1}/{len(seg)}")
         return lines
 
-    anim = animation.FuncAnimation(fig, draw, frames=len(seg), blit=False)
+    anim = animation.FuncAnimation(fig, draw, frames=len(seg), blit=False, repeat=False)
     if path.suffix.lower() == ".mp4":
         writer = animation.FFMpegWriter(fps=fps)
     else:
@@ -142,6 +142,28 @@ def animate(model, t, q, path, fps: int = 20, every: int = 1) -> int:
     anim.save(path, writer=writer)
     plt.close(fig)
     return len(seg)
+
+
+def _stick_axes(pts):
+    """Figure and axes for the points ``pts`` (P, 3) [m] of a whole motion, equal scales on every
+    axis: planar motions (z constant) on 2-D axes, the others on 3-D axes."""
+    planar = np.ptp(pts[:, 2]) < 1e-9 * max(1.0, np.ptp(pts))
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    pad = 0.05 * max(np.ptp(pts, axis=0).max(), 1e-3)
+    lo, hi = lo - pad, hi + pad
+    fig = plt.figure(figsize=(5.6, 5.0))
+    ax = fig.add_subplot() if planar else fig.add_subplot(projection="3d")
+    ax.set_xlim(lo[0], hi[0])
+    ax.set_ylim(lo[1], hi[1])
+    if planar:
+        ax.set_aspect("equal")
+    else:
+        ax.set_zlim(lo[2], hi[2])
+        ax.set_box_aspect(hi - lo)                   # box sides in proportion to the spans: equal scales
+        ax.set_zlabel("z0 [m]")
+    ax.set_xlabel("x0 [m]")
+    ax.set_ylabel("y0 [m]")
+    return fig, ax, planar
 
 
 def check_animation(path, fps: int = 20, every: int = 1) -> Path:
