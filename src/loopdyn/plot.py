@@ -5,6 +5,7 @@ follows the suffix: .png, .svg, .pdf).  A headless backend is used; nothing open
 """
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import matplotlib
@@ -31,33 +32,76 @@ def _finish(fig, path):
     return fig
 
 
-def plot_series(t, series: dict, ylabel: str, title: str = "", path=None):
-    """Lines ``series[name]`` (N,) against ``t`` (N,) [s] on one axis."""
-    fig, ax = plt.subplots(figsize=(6.4, 3.6))
-    for name, y in series.items():
-        ax.plot(t, y, label=name, lw=1.6)
+GREEK = {"alpha": "α", "beta": "β", "gamma": "γ", "delta": "δ", "epsilon": "ε", "zeta": "ζ", "eta": "η",
+         "theta": "θ", "iota": "ι", "kappa": "κ", "lambda": "λ", "mu": "μ", "nu": "ν", "xi": "ξ", "pi": "π",
+         "rho": "ρ", "sigma": "σ", "tau": "τ", "phi": "φ", "chi": "χ", "psi": "ψ", "omega": "ω"}
+_SUBSCRIPT = str.maketrans("0123456789", "₀₁₂₃₄₅₆₇₈₉")
+
+
+def label(name: str) -> str:
+    """A column name as a figure shows it: Greek words as letters, trailing digits as
+    subscripts (``tau1`` -> ``τ₁``, ``u_theta2`` -> ``u_θ₂``, ``zL1`` -> ``zL₁``)."""
+    def one(part):
+        m = re.fullmatch(r"([A-Za-z]*?)(\d*)", part)
+        if m is None:
+            return part
+        word, digits = m.groups()
+        return GREEK.get(word, word) + digits.translate(_SUBSCRIPT)
+    return "_".join(one(p) for p in name.split("_"))
+
+
+def plot_units(t, series: dict, units: dict, title: str = "", path=None):
+    """Lines ``series[name]`` (N,) against ``t`` (N,) [s], one y axis per unit (``units[name]``,
+    '' for none): the first unit on the left, the second on a twin axis on the right, more
+    further right.  Each line starts at a dot and ends at a square of its colour."""
+    groups = {}
+    for name in series:
+        groups.setdefault(units.get(name, ""), []).append(name)
+    fig, ax = plt.subplots(figsize=(6.4 + 0.8 * max(0, len(groups) - 2), 3.6))
+    axes = [ax] + [ax.twinx() for _ in range(len(groups) - 1)]
+    for k, extra in enumerate(axes[2:], start=1):
+        extra.spines["right"].set_position(("axes", 1 + 0.18 * k))
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    handles = []
+    for a, (unit, names) in zip(axes, groups.items()):
+        lines = [a.plot(t, series[name], color=colours[(len(handles) + k) % len(colours)], lw=1.6,
+                        label=label(name), marker="o", ms=5, markevery=[0])[0] for k, name in enumerate(names)]
+        for name, line in zip(names, lines):        # after the lines: ax.lines[:len(names)] are the data
+            a.plot(t[-1:], series[name][-1:], color=line.get_color(), marker="s", ms=5, ls="none")
+        handles += lines
+        a.set_ylabel(", ".join(label(n) for n in names) + (f" [{unit}]" if unit else ""))
     ax.set_xlabel("t [s]")
-    ax.set_ylabel(ylabel)
     if title:
         ax.set_title(title)
     ax.grid(True, alpha=0.3)
-    ax.legend()
+    ax.legend(handles=handles, loc="best", title="● start  ■ end", title_fontsize=8)
     return _finish(fig, path)
 
 
+def _units_of(result, names, unit, attr, all_names):
+    """{name: unit}: ``unit`` for all when given, else the result's own units (``attr``) if it has them."""
+    if unit:
+        return {n: unit for n in names}
+    own = dict(zip(all_names, getattr(result, attr, None) or ()))
+    return {n: own.get(n, "") for n in names}
+
+
 def plot_inputs(result, names=None, unit: str = "", path=None, title: str = ""):
-    """Inputs ``result.tau`` against time; ``names`` chooses which (default all), ``unit`` labels the axis."""
+    """Inputs ``result.tau`` against time; ``names`` chooses which (default all).  Each input's
+    axis is labelled by its unit, ``unit`` when given or the result's ``input_units``: inputs of
+    different units (N m and N) get their own axes."""
     names = list(names or result.input_names)
     cols = [result.input_names.index(n) for n in names]
-    return plot_series(result.t, {n: result.tau[:, c] for n, c in zip(names, cols)},
-                       f"input [{unit}]" if unit else "input", title, path)
+    units = _units_of(result, names, unit, "input_units", result.input_names)
+    return plot_units(result.t, {n: result.tau[:, c] for n, c in zip(names, cols)}, units, title, path)
 
 
 def plot_coordinates(result, names=None, path=None, title: str = ""):
-    """Coordinates ``result.q`` against time."""
+    """Coordinates ``result.q`` against time, an axis per unit (the result's ``coordinate_units``)."""
     names = list(names or result.coordinate_names)
     cols = [result.coordinate_names.index(n) for n in names]
-    return plot_series(result.t, {n: result.q[:, c] for n, c in zip(names, cols)}, "coordinate", title, path)
+    units = _units_of(result, names, "", "coordinate_units", result.coordinate_names)
+    return plot_units(result.t, {n: result.q[:, c] for n, c in zip(names, cols)}, units, title, path)
 
 
 def plot_path(result, names=("q1", "q2", "q3"), path=None, title: str = "end-effector path"):
@@ -220,8 +264,7 @@ def plot_csv(path, inputs=None, coordinates=None, path3d=None, title=""):
     chosen = _columns(inputs or coordinates, names, "--inputs/--coordinates")
     if not chosen:
         chosen = [n for n in names if n.startswith("tau")] or [n for n in names[1:] if not n.startswith("u_")]
-    unit = units[col[chosen[0]]]
-    return plot_series(t, {n: table[:, col[n]] for n in chosen}, f"[{unit}]" if unit else "", title)
+    return plot_units(t, {n: table[:, col[n]] for n in chosen}, {n: units[col[n]] for n in chosen}, title)
 
 
 def configurations(model, path, tol: float = CONSTRAINT_TOL):

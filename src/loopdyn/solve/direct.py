@@ -65,6 +65,8 @@ class SimulationResult:
     max_residual: float         # max |f(q)| over the output samples
     nfev_extended: int = 0      # evaluations repeated in long double near singular positions
     initial: InitialState | None = None   # the state the run started from, and any projection
+    coordinate_units: tuple = ()        # SI unit of each coordinate ('m', 'rad', …)
+    input_units: tuple = ()             # SI unit of each input ('N', 'N m', …)
 
     @property
     def success(self) -> bool:
@@ -342,7 +344,8 @@ def simulate(model, t_span, q0=None, u0=None, tau=None, t_eval=None, method="DOP
     tau_arr = np.array([fun_tau(*row) for row in zip(t_arr, q_arr, u_arr)]).reshape(len(t_arr), model.k)
     res = float(np.abs(model.position(q_arr, t_arr)[0]).max()) if model.m_h and len(t_arr) else 0.0
     return SimulationResult(t_arr, q_arr, u_arr, tau_arr, tuple(model.coordinate_names), tuple(model.input_names),
-                            status, message, int(nfev[0]), tuple(partitions), res, int(nfev[1]), start)
+                            status, message, int(nfev[0]), tuple(partitions), res, int(nfev[1]), start,
+                            tuple(model.coordinate_units), tuple(model.input_units))
 
 
 def _output_times(t_eval, t0, t1):

@@ -28,6 +28,7 @@ class KinematicsResult:
     residual: np.ndarray        # |f(q)| per sample
     singular: np.ndarray | None = None   # (N,) samples at or just past a singular configuration
     outside_limits: np.ndarray | None = None   # (N,) samples where a coordinate leaves its limits
+    coordinate_units: tuple = ()        # SI unit of each coordinate ('m', 'rad', …)
 
 
 @dataclass(frozen=True)
@@ -46,6 +47,8 @@ class InverseDynamicsResult:
     singular: np.ndarray | None = None   # (N,) samples at or just past a singular configuration
     over_limit: np.ndarray | None = None       # (N,) samples where an input exceeds its limit
     reactions: object | None = None            # a Reactions (loopdyn.solve.reactions) when asked for
+    coordinate_units: tuple = ()        # SI unit of each coordinate ('m', 'rad', …)
+    input_units: tuple = ()             # SI unit of each input ('N', 'N m', …)
 
     def input_function(self):
         """``tau(t, q=None, u=None) -> (k,)``: a cubic spline through the samples, to drive
@@ -122,7 +125,8 @@ def _kinematics(model, times, q, u, ud, ind, flags, allow_limits) -> KinematicsR
     outside = _first_violation("coordinate", model.coordinate_names, model.coordinate_units, q, lo, hi, times,
                                allow_limits)
     return KinematicsResult(times, q, u, ud, tuple(model.coordinate_names),
-                            tuple(model.coordinate_names[i] for i in ind), res, flags, outside)
+                            tuple(model.coordinate_names[i] for i in ind), res, flags, outside,
+                            tuple(model.coordinate_units))
 
 
 def _first_violation(kind, names, units, x, lo, hi, times, allow) -> np.ndarray:
@@ -161,7 +165,8 @@ def inverse_dynamics(model, t, q=None, u=None, ud=None, independent=None, cond_l
     bound = model.input_limits
     over = _first_violation("input", model.input_names, model.input_units, result.tau, -bound, bound,
                             result.t, allow_limits)
-    extra = {"over_limit": over}
+    extra = {"over_limit": over, "coordinate_units": tuple(model.coordinate_units),
+             "input_units": tuple(model.input_units)}
     if reactions:
         extra["reactions"] = reaction_forces(model, result.t, result.q, result.u, result.ud, result.tau)
     return replace(result, **extra)
