@@ -47,7 +47,7 @@ def test_equations_text_and_latex(run):
     code, out, _ = run("equations", "slider_crank", "--only", "J,B", "--independent", "q1,q2")
     assert code == 0 and "a2*cos(q2 + q3)/(a3 + q4)" in out and "J (2, 4)" in out
     code, out, _ = run("equations", "slider_crank", "--only", "M", "--latex")
-    assert code == 0 and "\\left[\\begin{matrix}" in out
+    assert code == 0 and out.count("\\begin{bmatrix}") == 1 and "m_{1}" in out
 
 
 def test_ik_and_inverse_dynamics_csv_equal_the_api(run, tmp_path, rigid):

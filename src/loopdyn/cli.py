@@ -244,19 +244,36 @@ def cmd_equations(args) -> int:
     sym = model.symbolic
     what = _names(args.only, ["f", "J", "w", "bias", "M", "h", "Q", "B"], "--only") or ["f", "J", "M", "h", "Q", "B"]
     ind = _independent_for_B(args, model) if "B" in what else None
-    show = (lambda e: sp.latex(e)) if args.latex else (lambda e: sp.pretty(e, use_unicode=True, wrap_line=False)
-                                                    if args.pretty else sp.sstr(e))
+    show = (lambda e: sp.pretty(e, use_unicode=True, wrap_line=False)) if args.pretty else sp.sstr
     mats = {key: sym.B(ind, progress=console.say) if key == "B" else getattr(sym, key) for key in what}
+    if args.latex or args.standalone:
+        print(_latex_equations(sym, mats, ind, args.standalone))
+        return 0
     print(f"coordinates q = ({', '.join(sym.coordinate_names)}), speeds u = q̇ unless redefined")
     for key, mat in mats.items():
         label = f"B (independent {', '.join(ind)}), eq. (12)" if key == "B" else key
         print(f"\n{label} {tuple(mat.shape)}:")
-        if args.latex:
-            print(show(mat))
-        else:
-            for i in range(mat.shape[0]):
-                print("  [" + ", ".join(show(e) for e in mat.row(i)) + "]")
+        for i in range(mat.shape[0]):
+            print("  [" + ", ".join(show(e) for e in mat.row(i)) + "]")
     return 0
+
+
+LATEX_LABELS = {"f": "f(q)", "J": "J", "w": "w", "bias": r"\dot{J} u + \dot{w}", "M": "M", "h": "h", "Q": "Q", "B": "B"}
+
+
+def _latex_equations(sym, mats, ind, standalone) -> str:
+    """The matrices as LaTeX display equations (names upright, sin² + cos² folded), or, with
+    ``standalone``, a whole document that compiles."""
+    from .derive.latex import document, equations, latex
+    blocks = [(LATEX_LABELS[key], latex(mat)) for key, mat in mats.items()]
+    body = equations(blocks)
+    if not standalone:
+        return body
+    speeds = ", ".join(latex(u) for u in sym.speeds)
+    intro = (rf"Coordinates $q = ({', '.join(latex(q) for q in sym.coordinates)})$, speeds $u = ({speeds})$"
+             + (rf"; $B$ for the independent speeds of ${', '.join(latex(sym.coordinates[i]) for i in sym.index(ind))}$"
+                if ind else "") + ".\n")
+    return document(intro + body, title=f"{sym.name}: equations of motion")
 
 
 def _independent_for_B(args, model) -> list:
@@ -718,7 +735,10 @@ def build_parser() -> argparse.ArgumentParser:
              "loopdyn equations slider_crank --only J,B --independent q1,q2 --latex")
     e.add_argument("--only", help="comma-separated subset of f,J,w,bias,M,h,Q,B")
     e.add_argument("--independent", help="independent coordinates for B (default: actuators if independent)")
-    e.add_argument("--latex", action="store_true", help="LaTeX instead of text")
+    e.add_argument("--latex", action="store_true", help="LaTeX display equations instead of text (names upright, "
+                                                        "one bmatrix per matrix, sin² + cos² folded)")
+    e.add_argument("--standalone", action="store_true", help="with or without --latex: a whole LaTeX document that "
+                                                             "compiles (pdflatex)")
     e.add_argument("--pretty", action="store_true", help="2-D text")
     i = _sub(sub, "ik", cmd_ik, "inverse kinematics along a trajectory -> CSV of q and u",
              "loopdyn ik rss_ppap --trajectory reference --out ik.csv")

@@ -127,7 +127,9 @@ class SymbolicModel:
         return int(sum(sp.count_ops(e) for mat in (self.M, self.h, self.J, self.bias) for e in mat))
 
     def latex(self, what: str = "J") -> str:
-        return sp.latex(getattr(self, what))
+        """LaTeX of the matrix ``what`` ('f', 'J', 'M', …): a bmatrix, names upright, sin² + cos² folded."""
+        from .latex import latex
+        return latex(getattr(self, what))
 
 
 def _bounded_solve(A: sp.Matrix, R: sp.Matrix, max_ops: int, say, names, model_name) -> sp.Matrix:
