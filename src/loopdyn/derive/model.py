@@ -126,6 +126,28 @@ class SymbolicModel:
         """``sympy.count_ops`` of ``M``, ``h``, ``J`` and the bias together (before CSE)."""
         return int(sum(sp.count_ops(e) for mat in (self.M, self.h, self.J, self.bias) for e in mat))
 
+    def _repr_html_(self) -> str:
+        """A notebook's view: coordinates with roles and units, inputs, constraints, dof."""
+        import html
+        esc = lambda x: html.escape(str(x))          # noqa: E731
+        coords = "".join(f"<tr><td>{esc(q)}</td><td>{esc(r)}</td><td>{esc(u)}</td></tr>"
+                         for q, r, u in zip(self.coordinate_names, self.roles, self.units))
+        inputs = ", ".join(f"{esc(a)} [{esc(u)}]" for a, u in zip(self.input_names, self.input_units)) or "none"
+        rep = self.constraints
+        return (f"<div><b>SymbolicModel {esc(self.name)}</b>: n = {self.n} coordinates, m = {self.m} independent "
+                f"constraints, n - m = {self.n - self.m} independent speeds; inputs: {inputs}<br>"
+                f"constraints selected: {esc(', '.join(rep.selected) or 'none')}"
+                + "".join(f"; trivial {esc(row)}: {esc(name)} = {esc(repl)} (eliminated)"
+                          for name, repl, row in rep.eliminated)
+                + "<table><tr><th>coordinate</th><th>role</th><th>unit</th></tr>" + coords + "</table></div>")
+
+    def _repr_latex_(self) -> str:
+        """A notebook's LaTeX view: the constraints ``f(q) = 0`` and ``J u + w = 0`` (eq. 10)."""
+        from .latex import latex
+        u = sp.Matrix(self.speeds)
+        return (r"$\displaystyle \begin{aligned} f(q) &= " + latex(self.f) + r" = 0 \\ J &= " + latex(self.J)
+                + r", \quad J u + w = 0,\quad u = " + latex(u.T) + r"^{\mathsf{T}} \end{aligned}$")
+
     def latex(self, what: str = "J") -> str:
         """LaTeX of the matrix ``what`` ('f', 'J', 'M', …): a bmatrix, names upright, sin² + cos² folded."""
         from .latex import latex

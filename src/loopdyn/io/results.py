@@ -1,35 +1,25 @@
-"""Results to files: CSV with a names row and a units row, and NPZ.
+"""Results to files: CSV and NPZ.
 
-CSV layout: line 1 the column names (``t``, every coordinate, ``u_<coordinate>`` for every
-speed, every input, with reactions the force ``F_<loop>_x|y|z`` [N] and moment
-``M_<loop>_x|y|z`` [N m] of every loop closure), line 2 their SI units, then one row per sample.
+CSV layout: line 1 the column names with their SI units, ``q1 [m]`` (``t``, every coordinate,
+``u_<coordinate>`` for every speed, every input, with reactions the force ``F_<loop>_x|y|z`` [N]
+and moment ``M_<loop>_x|y|z`` [N m] of every loop closure; a column without a unit has its bare
+name), then one row per sample: ``pandas.read_csv`` reads it as it is.  Files of the earlier
+layout, a names row and then a units row, are still read.
 """
 from __future__ import annotations
 
 import csv
+import re
 from pathlib import Path
 
 import numpy as np
 
+from ..solve import tables
+
+
 def columns(model, result) -> tuple[list, list, np.ndarray]:
     """Names, units and the (N, columns) table of a result with ``t``, ``q``, ``u`` and maybe ``tau``."""
-    q_units, tau_units = list(model.coordinate_units), list(model.input_units)
-    names = ["t"] + list(model.coordinate_names) + [f"u_{n}" for n in model.coordinate_names]
-    unit_row = ["s"] + q_units + [f"{x}/s" if x else "" for x in q_units]
-    blocks = [np.asarray(result.t)[:, None], result.q, result.u]
-    tau = getattr(result, "tau", None)
-    if tau is not None and np.size(tau):
-        names += list(model.input_names)
-        unit_row += tau_units
-        blocks.append(tau)
-    reactions = getattr(result, "reactions", None)
-    if reactions is not None:           # F_<loop>_x … [N], M_<loop>_x … [N m] on the loop's frame_a
-        for loop in reactions.force:
-            for kind, unit, value in (("F", "N", reactions.force[loop]), ("M", "N m", reactions.moment[loop])):
-                names += [f"{kind}_{loop}_{c}" for c in "xyz"]
-                unit_row += [unit] * 3
-                blocks.append(value)
-    return names, unit_row, np.hstack(blocks)
+    return tables.columns(result, model.coordinate_units, model.input_units)
 
 
 def write_csv(path, model, result) -> Path:
@@ -38,18 +28,39 @@ def write_csv(path, model, result) -> Path:
     path = Path(path)
     with path.open("w", newline="") as fh:
         w = csv.writer(fh)
-        w.writerow(names)
-        w.writerow(unit_row)
+        w.writerow([header(n, u) for n, u in zip(names, unit_row)])
         for row in table:
             w.writerow([repr(float(x)) for x in row])
     return path
+
+
+def header(name: str, unit: str) -> str:
+    """A column's header: ``q1 [m]``, or the bare name without a unit."""
+    return f"{name} [{unit}]" if unit else name
+
+
+def split_header(text: str) -> tuple[str, str]:
+    """``'q1 [m]'`` -> ``('q1', 'm')``; ``'q1'`` -> ``('q1', '')``."""
+    m = re.fullmatch(r"\s*(.*?)\s*\[(.*)\]\s*", text)
+    return (m.group(1), m.group(2)) if m else (text.strip(), "")
 
 
 def read_csv(path) -> tuple[list, list, np.ndarray]:
     """Names, units and the numeric table of a CSV written by :func:`write_csv`."""
     with Path(path).open(newline="") as fh:
         rows = list(csv.reader(fh))
-    return rows[0], rows[1], np.array(rows[2:], dtype=float).reshape(-1, len(rows[0]))
+    names, units = (list(x) for x in zip(*map(split_header, rows[0]))) if rows and rows[0] else ([], [])
+    if len(rows) > 1 and not _numeric(rows[1]):          # the earlier layout's units row
+        units, rows = rows[1], rows[1:]
+    return names, units, np.array(rows[1:], dtype=float).reshape(-1, len(names))
+
+
+def _numeric(row) -> bool:
+    try:
+        [float(x) for x in row]
+    except ValueError:
+        return False
+    return True
 
 
 def write_npz(path, model, result) -> Path:

@@ -40,6 +40,7 @@ from ..numerics import newton, row_scaled
 from . import extended
 from .initial import InitialState, initial_state
 from .partition import best_dependent, choose_independent, complement, growth, partition, resolve_indices
+from .tables import Tabular
 
 
 _METHODS = {"DOP853": DOP853, "RK45": RK45, "RK23": RK23, "Radau": Radau, "BDF": BDF, "LSODA": LSODA}
@@ -49,7 +50,7 @@ MIN_STEP = 1e-12        # a step below this fraction of the interval fails the r
 
 
 @dataclass(frozen=True)
-class SimulationResult:
+class SimulationResult(Tabular):
     """Samples of a simulated motion: ``t`` (N,), ``q``, ``u`` (N, n), ``tau`` (N, k)."""
 
     t: np.ndarray

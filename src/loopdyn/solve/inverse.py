@@ -13,10 +13,11 @@ from . import singular
 from .assembly import assemble
 from .reactions import reaction_forces
 from .partition import GROWTH_LIMIT, accelerations, complement, default_independent, partition, resolve_indices
+from .tables import Tabular
 
 
 @dataclass(frozen=True)
-class KinematicsResult:
+class KinematicsResult(Tabular):
     """Samples of a consistent motion: ``t`` (N,), ``q``, ``u``, ``ud`` (N, n)."""
 
     t: np.ndarray
@@ -32,7 +33,7 @@ class KinematicsResult:
 
 
 @dataclass(frozen=True)
-class InverseDynamicsResult:
+class InverseDynamicsResult(Tabular):
     """Inputs ``tau`` (N, k) along a motion, with the motion itself."""
 
     t: np.ndarray
