@@ -1,16 +1,20 @@
 """Figures of results: time histories (paper Figs. 6-7) and paths in 3-D (Fig. 5).
 
 Every function returns the matplotlib ``Figure`` and, given ``path``, saves it (the format
-follows the suffix: .png, .svg, .pdf).  A headless backend is used; nothing opens a window.
+follows the suffix: .png, .svg, .pdf).  A headless backend is used, so nothing opens a window,
+except in a notebook's kernel, whose own (inline) backend shows the figures in the notebook.
 """
 from __future__ import annotations
 
 import re
 from pathlib import Path
 
+import sys
+
 import matplotlib
 
-matplotlib.use("Agg")
+if "ipykernel" not in sys.modules:
+    matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
