@@ -150,7 +150,7 @@ def test_file_expresses_everything(tmp_path):
 def test_documented_example_loads():
     """docs/model-format.md's worked example is the packaged slider-crank file."""
     from pathlib import Path
-    doc = (Path(__file__).resolve().parents[1] / "docs" / "model-format.md").read_text()
+    doc = (Path(__file__).resolve().parents[1] / "src" / "loopdyn" / "model-format.md").read_text()
     block = doc.split("```yaml\n", 1)[1].split("```", 1)[0]
     same_equations(ld.derive(loads(textwrap.dedent(block), "doc.yaml")), ld.derive(ld.examples.slider_crank()))
 

@@ -16,12 +16,14 @@ from pathlib import Path
 
 import numpy as np
 
+from . import __version__
 from .errors import LoopdynError, ModelError, UnderactuatedError
 
 _BAD_INPUT = 2
 _RUN_FAILED = 1
 MAX_NFEV = 200_000          # simulate's budget of evaluations: an exploding run gives up in about a minute
 MAX_SAMPLES = 1_000_000     # output samples of one run: ~0.3 GB of q, u, u̇ for n = 11, a CSV of ~0.5 GB
+MODEL_FORMAT = Path(__file__).resolve().parent / "model-format.md"    # installed with the package
 
 
 class BadInput(ModelError):
@@ -725,8 +727,9 @@ def build_parser() -> argparse.ArgumentParser:
                     "redundant coordinates, loop closures and Kane's method.",
         epilog="a session:\n  loopdyn examples\n  loopdyn info rss_ppap\n"
                "  loopdyn inverse-dynamics rss_ppap --plot tau.png\n\n"
-               "MODEL is a model file (see docs/model-format.md) or a built-in example name.\n"
+               f"MODEL is a model file (its format: {MODEL_FORMAT}) or a built-in example name.\n"
                "exit codes: 0 success, 2 bad input, 1 the run itself failed")
+    p.add_argument("--version", action="version", version=f"loopdyn {__version__}")
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
     _sub(sub, "examples", cmd_examples, "list the built-in examples", "loopdyn examples", model=False)
     _sub(sub, "info", cmd_info, "coordinates, constraints, dof of the system and the end-effector",

@@ -1,6 +1,6 @@
 """Model files (YAML): ``load(path) -> Mechanism`` and ``save(mechanism, path)``.
 
-The format is documented in ``docs/model-format.md``.  A file is data: every expression
+The format is documented in ``model-format.md`` beside this package's modules.  A file is data: every expression
 goes through :mod:`loopdyn.io.expressions` (a whitelist), and every error names the file,
 the key path (``bodies[2].inertia``) and the line.
 """
