@@ -82,7 +82,7 @@ def figure(model, t, q, every: int = 1, title: str = "") -> dict:
     steps = [dict(method="animate", label=f"{tk:.3f}", args=[[f"{k}"], pause]) for k, tk in enumerate(t)]
     layout = dict(
         title=dict(text=title or f"{model.name}: {len(t)} frames over {t[-1] - t[0]:g} s"),
-        scene=dict(aspectmode="data", **_ranges(seg.reshape(-1, 3)), camera=dict(eye=dict(x=1.4, y=-1.4, z=1.0))),
+        scene=dict(aspectmode="data", **_ranges(seg.reshape(-1, 3)), camera=_camera(seg.reshape(-1, 3))),
         updatemenus=[dict(type="buttons", direction="left", x=0.0, y=0.0, xanchor="left", yanchor="top",
                           buttons=[dict(label="▶ play", method="animate", args=[None, play]),
                                    dict(label="❚❚ pause", method="animate", args=[[None], pause])])],
@@ -90,6 +90,13 @@ def figure(model, t, q, every: int = 1, title: str = "") -> dict:
                       currentvalue=dict(prefix="t [s] = "))],
         margin=dict(l=0, r=0, t=40, b=60), legend=dict(x=0.0, y=1.0))
     return dict(data=data, layout=layout, frames=frames)
+
+
+def _camera(pts) -> dict:
+    """From above for a planar motion (z constant, x to the right, y up), else from the side."""
+    if np.ptp(pts[:, 2]) < 1e-9 * max(1.0, np.ptp(pts)):
+        return dict(eye=dict(x=0.0, y=0.0, z=2.0), up=dict(x=0.0, y=1.0, z=0.0), projection=dict(type="orthographic"))
+    return dict(eye=dict(x=1.4, y=-1.4, z=1.0))
 
 
 def _ranges(pts) -> dict:
