@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .plot import PlotError, stick_figure
+from .plot import PlotError, is_planar, stick_figure
 
 HTML_SUFFIXES = (".html", ".htm")
 SEGMENTS, CLOSURES, PATH = 0, 1, 2      # the page's traces, in this order (frames update the first two)
@@ -94,7 +94,7 @@ def figure(model, t, q, every: int = 1, title: str = "") -> dict:
 
 def _camera(pts) -> dict:
     """From above for a planar motion (z constant, x to the right, y up), else from the side."""
-    if np.ptp(pts[:, 2]) < 1e-9 * max(1.0, np.ptp(pts)):
+    if is_planar(pts):
         return dict(eye=dict(x=0.0, y=0.0, z=2.0), up=dict(x=0.0, y=1.0, z=0.0), projection=dict(type="orthographic"))
     return dict(eye=dict(x=1.4, y=-1.4, z=1.0))
 
@@ -103,9 +103,11 @@ def _ranges(pts) -> dict:
     """Fixed axis ranges around every point of the motion (the view does not jump while playing)."""
     lo, hi = pts.min(axis=0), pts.max(axis=0)
     pad = 0.05 * max(np.ptp(pts, axis=0).max(), 1e-3)
-    return {f"{a}axis": dict(range=[float(lo[i] - pad), float(hi[i] + pad)], autorange=False,
-                                 title=dict(text=f"{a}0 [m]"))
-            for i, a in enumerate("xyz")}
+    axes = {f"{a}axis": dict(range=[float(lo[i] - pad), float(hi[i] + pad)], autorange=False,
+                             title=dict(text=f"{a}0 [m]")) for i, a in enumerate("xyz")}
+    if is_planar(pts):                    # seen from above, the z axis is a point: its labels would overlap
+        axes["zaxis"].update(showticklabels=False, title=dict(text=""))
+    return axes
 
 
 def write_html(model, t, q, path, every: int = 1, title: str = "") -> int:

@@ -190,10 +190,15 @@ def animate(model, t, q, path, fps: int = 20, every: int | None = None, progress
     return len(seg)
 
 
+def is_planar(pts) -> bool:
+    """Whether points ``pts`` (P, 3) [m] lie in a plane z = constant (drawn then in that plane)."""
+    return bool(np.ptp(pts[:, 2]) < 1e-9 * max(1.0, np.ptp(pts)))
+
+
 def _stick_axes(pts):
     """Figure and axes for the points ``pts`` (P, 3) [m] of a whole motion, equal scales on every
     axis: planar motions (z constant) on 2-D axes, the others on 3-D axes."""
-    planar = np.ptp(pts[:, 2]) < 1e-9 * max(1.0, np.ptp(pts))
+    planar = is_planar(pts)
     lo, hi = pts.min(axis=0), pts.max(axis=0)
     pad = 0.05 * max(np.ptp(pts, axis=0).max(), 1e-3)
     lo, hi = lo - pad, hi + pad
