@@ -268,7 +268,7 @@ def _latex_equations(sym, mats, ind, standalone) -> str:
     ``standalone``, a whole document that compiles."""
     from .derive.latex import document, equations, latex
     blocks = [(LATEX_LABELS[key], latex(mat)) for key, mat in mats.items()]
-    body = equations(blocks)
+    body = equations(blocks, fit=standalone)
     if not standalone:
         return body
     speeds = ", ".join(latex(u) for u in sym.speeds)

@@ -75,9 +75,13 @@ def latex(expr, simplified: bool = True) -> str:
     return sp.latex(expr, symbol_names=names, mat_str="bmatrix", mat_delim="")
 
 
-def equations(blocks) -> str:
-    """``[(label, latex), ...]`` as display equations, one per block."""
-    return "\n".join(rf"\[ {label} = {body} \]" for label, body in blocks)
+def equations(blocks, fit: bool = False) -> str:
+    """``[(label, latex), ...]`` as display equations, one per block; with ``fit`` (in a
+    :func:`document`), one wider than the line is scaled down to the line's width."""
+    if not fit:
+        return "\n".join(rf"\[ {label} = {body} \]" for label, body in blocks)
+    return "\n".join(rf"\[ \resizebox{{\ifdim\width>\linewidth\linewidth\else\width\fi}}{{!}}"
+                     rf"{{$\displaystyle {label} = {body}$}} \]" for label, body in blocks)
 
 
 def _text(text: str) -> str:
@@ -86,12 +90,13 @@ def _text(text: str) -> str:
 
 
 def document(body: str, title: str = "") -> str:
-    """A compilable LaTeX document around ``body`` (amsmath; bmatrix with up to MAX_COLUMNS columns;
-    landscape margins so that wide matrices fit where they can)."""
+    """A compilable LaTeX document around ``body`` (amsmath, graphicx for :func:`equations`' fit;
+    bmatrix with up to MAX_COLUMNS columns; landscape)."""
     return "\n".join([
         r"\documentclass[10pt]{article}",
         r"\usepackage[landscape,margin=1.5cm]{geometry}",
         r"\usepackage{amsmath}",
+        r"\usepackage{graphicx}",
         rf"\setcounter{{MaxMatrixCols}}{{{MAX_COLUMNS}}}",
         r"\begin{document}",
         *([rf"\section*{{{_text(title)}}}"] if title else []),
