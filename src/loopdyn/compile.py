@@ -569,3 +569,12 @@ class NumericModel:
 def compile(model: SymbolicModel, params: dict | None = None) -> NumericModel:  # noqa: A001 - public verb
     """Generate the numeric model; ``params`` overrides parameter defaults by name."""
     return NumericModel(model, params)
+
+
+def generate(name: str, outputs: list, args: dict) -> _Group:
+    """One group generated outside a :class:`NumericModel` by the same CSE and printer (batched and
+    scalar Python; used by :mod:`loopdyn.identify` for the regressor).  ``outputs``: (label, SymPy
+    expression in the symbols of ``args``, shape); ``args``: argument name -> its symbols, as in
+    :func:`_python_sources`.  ``group.batched(*arrays)`` returns the outputs."""
+    reduced = _cse(name, outputs)
+    return _Group.build(name, *_python_sources(name, reduced, args), reduced.ops)
