@@ -8,6 +8,7 @@ from pathlib import Path
 
 from .bennett import bennett
 from .bricard import bricard
+from .chain_l import chain_l
 from .delta import delta
 from .five_bar import five_bar
 from .four_bar_pose import four_bar_pose
@@ -39,5 +40,5 @@ def path(name: str) -> Path:
     return Path(str(resources.files(__package__) / f"{name}.yaml"))
 
 
-__all__ = ["CATALOGUE", "bennett", "bricard", "delta", "five_bar", "four_bar_pose", "n_four_bar", "path", "pendulum",
+__all__ = ["CATALOGUE", "bennett", "bricard", "chain_l", "delta", "five_bar", "four_bar_pose", "n_four_bar", "path", "pendulum",
            "quick_return", "rrr3", "rss_ppap", "rss_ppap_trajectory", "slider_crank"]

@@ -29,7 +29,7 @@ class BaseParameters:
 
     names: list                 # the regressor's parameters π
     expressions: list           # (r,) SymPy expressions of the base parameters in π
-    T: np.ndarray               # (r, n_π)
+    T: np.ndarray               # (r, n_π); W π = W[:, columns] / diag(T[:, columns]) · T π
     columns: list               # (r,) the columns of W kept (indices into names)
     unidentifiable: list        # names whose column vanishes
     rank: int
@@ -111,5 +111,6 @@ def base_parameters(regressor, q=None, u=None, ud=None, t=0.0, samples: int = 20
         k = order[row]
         T[row, i] = 1.0
         T[row, dep] = np.where(np.abs(K[k]) > 1e-9, K[k], 0.0)
+        T[row] /= T[row][np.flatnonzero(T[row])[0]]        # the first parameter of π in it counts once
         exprs.append(sum((_coefficient(c) * symbols[j] for j, c in enumerate(T[row]) if c), sp.Integer(0)))
     return BaseParameters(list(names), exprs, T, [int(i) for i in ind[order]], dead, r, len(q))
