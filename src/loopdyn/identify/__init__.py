@@ -8,3 +8,6 @@ from .synthetic import measure
 
 __all__ = ["BaseParameters", "Identification", "Measurements", "Regressor", "base_parameters", "identify",
            "linear_terms", "measure", "noise_gains", "output_error", "process", "random_states"]
+from .excitation import Excitation, excitation, fourier, scaled_condition
+
+__all__ += ["Excitation", "excitation", "fourier", "scaled_condition"]

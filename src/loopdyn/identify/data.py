@@ -121,12 +121,13 @@ class Processed:
     gains: np.ndarray
     smoothed: np.ndarray
     trajectory: Trajectory          # the smoothed measured set, as a prescribed motion
+    keep: slice                     # the samples kept: half a window from either end is dropped
 
 
 def process(model, data: Measurements, window: int = 21, order: int = 3, independent=None,
             position_noise=None) -> Processed:
     """Differentiate the measured set (Savitzky–Golay, ``window`` samples, degree ``order``) and
-    complete the configuration by inverse kinematics.  ``position_noise`` {name: σ} overrides the
+    complete the configuration by inverse kinematics, half a window from either end left out.  ``position_noise`` {name: σ} overrides the
     noise estimated from the smoothing residual (for an encoder of resolution Δ: Δ/√12)."""
     names = measured_set(model, data, independent)
     dt = data.dt
@@ -135,5 +136,7 @@ def process(model, data: Measurements, window: int = 21, order: int = 3, indepen
     sigma = np.array([(position_noise or {}).get(c, col[3]) for c, col in zip(names, cols)])
     splines = [CubicSpline(data.t, smoothed[:, :, d], axis=0) for d in range(3)]
     traj = Trajectory(tuple(names), *splines, duration=float(data.t[-1] - data.t[0]))
-    kin = inverse_kinematics(model, traj, data.t)
-    return Processed(kin, names, sigma, noise_gains(window, order, dt), smoothed, traj)
+    # half a window from either end the filter extrapolates: noisier than its gains say, dropped
+    keep = slice(window // 2, len(data.t) - window // 2)
+    kin = inverse_kinematics(model, traj, data.t[keep])
+    return Processed(kin, names, sigma, noise_gains(window, order, dt), smoothed[keep], traj, keep)

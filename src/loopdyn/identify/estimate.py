@@ -60,7 +60,7 @@ def identify(model, data, params, method: str = "wls", window: int = 21, order: 
     if missing:
         raise ModelError(f"inputs {', '.join(missing)} of {model.name!r} are not among the measurements")
     proc = process(model, data, window, order, independent, position_noise)
-    tau = np.column_stack([data.inputs[a] for a in model.input_names])
+    tau = np.column_stack([data.inputs[a] for a in model.input_names])[proc.keep]
     fit = _nonlinear if method == "nonlinear" else _linear
     return fit(model, proc, tau, names, method, input_noise, iterations, window)
 
@@ -82,18 +82,23 @@ def _weighted_solve(Y, y, var):
 
 
 def _propagated(R, proc, pi) -> np.ndarray:
-    """Variance (N, k) of ``τ`` from the position noise carried through the differentiator."""
+    """Variance (N, k) of ``τ`` from the position noise carried through the differentiator.
+
+    The slopes ``∂τ/∂ū``, ``∂τ/∂u̇̄`` are central differences over ±2 standard deviations of the
+    speed and acceleration noise: where ``τ`` is smooth that is the derivative, where it jumps
+    (Coulomb friction at a reversal, closer than the noise to it) the jump shows as a large
+    variance, and such samples lose their weight."""
     kin, model = proc.kin, R.model
     q, u, ud, t = kin.q, kin.u, kin.ud, kin.t
     B = partition(model, q, proc.names, t, check=False).B
-    tau = R.inputs(q, u, ud, t, pi)
-    var = np.zeros_like(tau)
+    var = np.zeros((len(t), model.k))
     for j, sigma in enumerate(proc.sigma_x):
         for d, (du, dud) in ((1, (1, 0)), (2, (0, 1))):
-            eps = 1e-6 * max(1.0, float(np.abs(proc.smoothed[:, j, d]).max()))
-            step = eps * B[..., j]
-            slope = (R.inputs(q, u + du * step, ud + dud * step, t, pi) - tau) / eps
-            var += (slope * sigma * proc.gains[d]) ** 2
+            h = 2.0 * max(sigma * proc.gains[d], 1e-9 * max(1.0, float(np.abs(proc.smoothed[:, j, d]).max())))
+            step = h * B[..., j]
+            up = R.inputs(q, u + du * step, ud + dud * step, t, pi)
+            down = R.inputs(q, u - du * step, ud - dud * step, t, pi)
+            var += ((up - down) / (2 * h) * sigma * proc.gains[d]) ** 2
     return var
 
 
