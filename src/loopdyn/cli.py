@@ -647,6 +647,28 @@ def cmd_demo(args) -> int:
     return 0
 
 
+def cmd_identify(args) -> int:
+    from .identify import Measurements, identify
+    from .identify.report import write_report
+    console = _Console(args.quiet)
+    data_path = Path(args.data)
+    if not data_path.is_file():
+        raise BadInput(f"data {data_path}: no such file")
+    out = Path(args.out)
+    _folder_writable(out if out.is_dir() else out.parent, "--out", out)
+    mech = _mechanism(args.model)
+    model = _numeric(console, mech)
+    try:
+        data = Measurements.from_csv(data_path, model)
+    except (ValueError, IndexError) as exc:
+        raise BadInput(f"data {data_path}: not a results CSV (names row, units row, numbers): {exc}") from None
+    independent = args.independent.split(",") if args.independent else None
+    fit = console.run(f"identification ({args.method}), {len(data.t)} samples", identify, model, data, args.params,
+                      method=args.method, window=args.window, order=args.order, independent=independent)
+    print(fit.summary())
+    return _footer(console, write_report(fit, out, mech.name))
+
+
 # -- parser --------------------------------------------------------------------------------
 
 def _sub(sub, name, fn, help_, example, model=True):
@@ -757,6 +779,18 @@ def build_parser() -> argparse.ArgumentParser:
     dm = _sub(sub, "demo", cmd_demo, "the 2RSS+PPaP end to end: figures 5-7 and a CSV",
               "loopdyn demo --out loopdyn-demo", model=False)
     dm.add_argument("--out", default="loopdyn-demo", help="folder for the outputs (default: %(default)s)")
+    idf = _sub(sub, "identify", cmd_identify, "estimate parameters from measured motion and inputs: estimates "
+               "with 95 % intervals (CSV), a Markdown summary and figures",
+               "loopdyn identify chain_l_slider.yaml data.csv --params c_pri,F_c --out report/")
+    idf.add_argument("data", help="a CSV (names row, units row): t, the measured coordinates, the inputs "
+                     "(none: a free response, fitted by output error)")
+    idf.add_argument("--params", required=True, help="comma-separated parameters to estimate")
+    idf.add_argument("--method", choices=("ols", "wls", "nonlinear", "output_error"), default="wls",
+                     help="estimator (default: %(default)s; output_error when the data hold no input)")
+    idf.add_argument("--window", type=int, default=21, help="Savitzky–Golay window, odd, samples (default: %(default)s)")
+    idf.add_argument("--order", type=int, default=3, help="Savitzky–Golay degree (default: %(default)s)")
+    idf.add_argument("--independent", help="the measured coordinates that fix the configuration (default: chosen)")
+    idf.add_argument("--out", default="identify-report", help="folder for the report (default: %(default)s)")
     return p
 
 
