@@ -12,8 +12,7 @@ import pytest
 from scipy.stats import chi2
 
 import loopdyn as ld
-from loopdyn import identify as lid
-from loopdyn.identify import worked
+from loopdyn.identify import fourier, noise_gains, worked
 from loopdyn.native import library
 
 RSS_TRUTH = np.array([0.20, 0.10, 0.80, 0.15, 0.30, 0.50, 0.001, 15.0])     # rss_ppap's values of RSS_PARAMS
@@ -48,7 +47,7 @@ def _inside(fit, name, truth):
 
 def test_regressor_is_the_inverse_dynamics_for_any_parameters(rss):
     """τ = Y π + τ₀ with other masses and friction equals eq. (19) solved by a model given them."""
-    R = lid.Regressor(rss, worked.RSS_PARAMS)
+    R = ld.Regressor(rss, worked.RSS_PARAMS)
     kin = ld.inverse_kinematics(rss, ld.examples.rss_ppap_trajectory(), np.linspace(0, 1, 201))
     rng = np.random.default_rng(3)
     pi = RSS_TRUTH * rng.uniform(0.5, 1.5, len(RSS_TRUTH))
@@ -61,26 +60,26 @@ def test_regressor_is_the_inverse_dynamics_for_any_parameters(rss):
 
 def test_a_length_is_refused_by_name(rss):
     with pytest.raises(ld.ModelError, match="'l'.*non-linearly"):
-        lid.Regressor(rss, ["m_B", "l"])
+        ld.Regressor(rss, ["m_B", "l"])
     with pytest.raises(ld.ModelError, match="'nope'"):
-        lid.Regressor(rss, ["nope"])
+        ld.Regressor(rss, ["nope"])
 
 
 def test_base_parameters_of_the_slider(slider):
     """Bars, coupler and slider translate together: only their total mass acts on F; gravity
     (along x0) and the bars' length do not act on a force along z0 at all."""
-    R = lid.Regressor(slider, ["m_L1", "m_bar", "m_L3", "c_pri", "F_c", "g", "h"])
-    base = lid.base_parameters(R)
+    R = ld.Regressor(slider, ["m_L1", "m_bar", "m_L3", "c_pri", "F_c", "g", "h"])
+    base = ld.base_parameters(R)
     assert base.rank == 3 and sorted(base.unidentifiable) == ["g", "h"]
     rows = {tuple(np.round(row, 9)) for row in base.T}
     assert rows == {(1, 2, 1, 0, 0, 0, 0), (0, 0, 0, 1, 0, 0, 0), (0, 0, 0, 0, 1, 0, 0)}
     assert "m_L1 + 2*m_bar + m_L3" in base.labels or "m_L1 + m_L3 + 2*m_bar" in base.labels
     with pytest.raises(ld.ModelError, match="not separable.*m_L1"):
-        lid.identify(slider, worked.prismatic(duration=2.0, model=slider)[1], ["m_L1", "m_L3"], method="ols")
+        ld.identify(slider, worked.prismatic(duration=2.0, model=slider)[1], ["m_L1", "m_L3"], method="ols")
 
 
 def test_base_parameters_of_the_2rss_ppap(rss):
-    base = lid.base_parameters(lid.Regressor(rss, worked.RSS_PARAMS))
+    base = ld.base_parameters(ld.Regressor(rss, worked.RSS_PARAMS))
     assert base.rank == 8 and base.unidentifiable == [] and np.allclose(base.T, np.eye(8))
 
 
@@ -141,7 +140,7 @@ def test_nonlinear_fit_of_a_length_builds_nothing(rss, design, monkeypatch):
     start = rss.with_params({"l": 0.31})
     monkeypatch.setattr(library, "build", lambda *a, **k: pytest.fail("built again"))
     monkeypatch.setattr(sys.modules["loopdyn.compile"], "_cse", lambda *a, **k: pytest.fail("generated again"))
-    fit = lid.identify(start, data, ["l", "c_pri", "m_B"], method="nonlinear", independent=["theta1", "theta2", "q3"],
+    fit = ld.identify(start, data, ["l", "c_pri", "m_B"], method="nonlinear", independent=["theta1", "theta2", "q3"],
                        **worked.RSS_FILTER)
     e = fit.estimates - [0.30, 15.0, 0.5]
     assert e @ np.linalg.solve(fit.cov, e) < chi2.ppf(0.99, 3)
@@ -167,7 +166,7 @@ def test_excitation_design(rss, design):
 def test_fourier_trajectory_derivatives():
     """The series' rate and second rate against central differences of its positions."""
     C = np.random.default_rng(0).normal(size=(2, 3, 2))
-    traj = lid.fourier(["a", "b"], np.array([0.1, -0.2]), C, 1.5)
+    traj = fourier(["a", "b"], np.array([0.1, -0.2]), C, 1.5)
     t, h = np.linspace(0, 1.5, 7), 1e-5
     x = traj.position(t)
     assert np.allclose(x[0], [0.1, -0.2]) and np.allclose(traj.position(t + 1.5), x)
@@ -182,7 +181,7 @@ def test_savitzky_golay_noise_gains():
     rng = np.random.default_rng(0)
     x = rng.normal(size=200_000)
     dt = 1e-3
-    gains = lid.noise_gains(31, 3, dt)
+    gains = noise_gains(31, 3, dt)
     from scipy.signal import savgol_filter
     for d in range(3):
         y = savgol_filter(x, 31, 3, deriv=d, delta=dt)[100:-100]
@@ -191,9 +190,9 @@ def test_savitzky_golay_noise_gains():
 
 def test_measurements_refused():
     with pytest.raises(ld.ModelError, match="uniformly sampled"):
-        lid.Measurements(np.array([0, 0.1, 0.3, 0.4, 0.5, 0.6]), {"q": np.zeros(6)})
+        ld.Measurements(np.array([0, 0.1, 0.3, 0.4, 0.5, 0.6]), {"q": np.zeros(6)})
     with pytest.raises(ld.ModelError, match="'q'"):
-        lid.Measurements(np.linspace(0, 1, 6), {"q": np.zeros(5)})
+        ld.Measurements(np.linspace(0, 1, 6), {"q": np.zeros(5)})
 
 
 def test_cli_identify(slider, tmp_path, capsys):

@@ -6,6 +6,9 @@ from .derive import ConstraintReport, SymbolicModel, derive
 from .errors import (AssemblyError, InconsistentStateError, LimitError, LoopdynError, ModelError,
                      SingularConfigurationError, UnderactuatedError)
 from .io import ExpressionError, ModelFileError, load, save
+from .identify import (BaseParameters, Excitation, Identification, Measurements, Regressor, base_parameters,
+                       excitation)
+from .identify import identify  # noqa: E402 - the function; the subpackage stays importable as loopdyn.identify.*
 from .mechanism import Mechanism
 from .solve import (Approach, Dexterity, Jacobians, Singularities, SingularityReport, characteristic_length, dexterity,
                     global_conditioning_index, jacobians, singularities, singularity,
@@ -25,6 +28,8 @@ __all__ = [
     "inverse_kinematics", "mobility", "partition", "quintic", "simulate", "velocities",
     "LimitError", "Reactions", "reaction_forces", "reactions", "Workspace", "workspace",
     "ExpressionError", "ModelFileError", "load", "save",
+    "BaseParameters", "Excitation", "Identification", "Measurements", "Regressor", "base_parameters", "excitation",
+    "identify",
     "AssemblyError", "ConstraintReport", "InconsistentStateError", "LoopdynError", "Mechanism", "ModelError", "NumericModel",
     "SingularConfigurationError", "SymbolicModel", "Transform", "UnderactuatedError", "compile",
     "derive", "examples", "rot", "rot_x", "rot_y", "rot_z", "trans",

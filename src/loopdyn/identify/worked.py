@@ -171,8 +171,34 @@ def design_comparison(model=None, design=None, runs: int = 10, cycles: int = 2):
     return out
 
 
-def main():
+def pendulum_figure(path, dec: Decay | None = None):
+    """The pendulum-decay fit: the encoder's readings, the fitted simulation and the decrement's
+    peaks, saved to ``path`` (the README's figure)."""
+    from ..plot import _finish, close, plt
+    dec = dec or pendulum_decay()
+    fit = dec.fit
+    fig, ax = plt.subplots(figsize=(6.4, 2.8))
+    every = 3
+    ax.plot(fit.t[::every], fit.measured[::every, 0], ".", ms=2, color="0.55", label="encoder (12 bit)")
+    ax.plot(fit.t, fit.predicted[:, 0], lw=1.0, label=f"output-error fit: c_rev = {fit['c_rev']:.5g} N m s/rad")
+    lo, hi = fit.interval[0]
+    ax.set_title(f"chain L released at 0.5 rad: c_rev 95 % interval [{lo:.5g}, {hi:.5g}]; "
+                 f"log. decrement {dec.log_decrement:.5g}", fontsize=8)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("phi1 [rad]")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7, loc="upper right")
+    close(_finish(fig, path))
+    return path
+
+
+def main(argv=None):
+    import sys
+    argv = sys.argv[1:] if argv is None else argv
     dec = pendulum_decay()
+    if argv[:1] == ["--figure"]:
+        print(pendulum_figure(argv[1], dec))
+        return
     lo, hi = dec.log_decrement_interval
     print("1. pendulum decay (20 s at 100 Hz, 12-bit encoder):")
     print(dec.fit.summary())
@@ -192,4 +218,4 @@ def main():
 
 
 if __name__ == "__main__":
-    main()
+    main()      # python -m loopdyn.identify.worked [--figure docs/figures/identify_pendulum.png]
