@@ -204,9 +204,15 @@ def main(argv=None):
     print(dec.fit.summary())
     print(f"   logarithmic decrement: c_rev = {dec.log_decrement:.6g} [{lo:.6g}, {hi:.6g}] N m s/rad")
     for coulomb in (0.0, 2.0):
-        fit, _ = prismatic(coulomb=coulomb)
-        print(f"2. prismatic joint (10 s at 1 kHz, Coulomb {coulomb} N):")
-        print(fit.summary())
+        fits = [prismatic(coulomb=coulomb, seed=s)[0] for s in range(8)]
+        print(f"2. prismatic joint (10 s at 1 kHz, Coulomb {coulomb} N), seed 0:")
+        print(fits[0].summary())
+        for j, name in enumerate(fits[0].names):
+            truth = 15.0 if name == "c_pri" else coulomb
+            est = np.array([f.estimates[j] for f in fits])
+            cover = sum(f.interval[j, 0] <= truth <= f.interval[j, 1] for f in fits)
+            print(f"   {name} over 8 realisations: mean {est.mean():.6g}, spread {est.std(ddof=1):.3g}, "
+                  f"intervals covering the truth {cover}/8")
     design = rss_excitation()
     print(f"3. 2RSS+PPaP: excitation condition {design.start:.3g} -> {design.condition:.3g}")
     fit, rms, _ = whole_mechanism(design=design)
