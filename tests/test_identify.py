@@ -218,3 +218,46 @@ def test_cli_identify(slider, tmp_path, capsys):
                  "--out", str(out)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "'l'" in err[0]
+
+
+# -- the standard inertial set ---------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def rss_standard():
+    from loopdyn.identify import inertial_mechanism, standard_names
+    mech = inertial_mechanism(ld.examples.rss_ppap())
+    model = ld.compile(ld.derive(mech))
+    names = [n for b in mech.bodies for n in standard_names(b.name)] + ["c_rev", "c_pri"]
+    return model, ld.Regressor(model, names)
+
+
+def test_standard_inertial_set_regressor(rss, rss_standard):
+    """Each body's m, m·c, I_O: Y φ + τ₀ is the original model's eq. (19), and Y does not depend on the
+    bodies' values (the chain rule through c = h/m, I_c = I_O - (|h|²1 - hhᵀ)/m is exact)."""
+    model, R = rss_standard
+    kin = ld.inverse_kinematics(rss, ld.examples.rss_ppap_trajectory(), np.linspace(0, 1, 101))
+    tau = ld.inverse_dynamics(rss, kin).tau
+    assert np.abs(R.inputs(kin.q, kin.u, kin.ud, kin.t) - tau).max() <= 1e-12 * np.abs(tau).max()
+    other = {"cx__crank1": 0.01, "m__rod1": 0.3, "Icyy__bar1": 0.01, "cy__B": 0.02, "Icxy__rod2": 1e-4}
+    Y1, Y2 = R(kin.q, kin.u, kin.ud, kin.t)[0], R(kin.q, kin.u, kin.ud, kin.t, params=other)[0]
+    assert np.abs(Y1 - Y2).max() <= 1e-12 * np.abs(Y1).max()
+    phi = R.values(model.parameter_vector(other))
+    i = R.names.index("mx__crank1"), R.names.index("Izz__crank1")
+    assert np.isclose(phi[i[0]], 0.2 * 0.01) and np.isclose(phi[i[1]], 0.2 * 0.12**2 / 12 + 0.2 * 0.01**2)
+
+
+def test_standard_inertial_base_parameters(rss_standard):
+    """The classical regrouping: the slider carries L1, both bars and L3 (their masses add up), the
+    parallelogram's rotation carries L3 at distance h (Izz_bar1 + Izz_bar2 + h² m_L3, h m_L3 into the
+    bars' first moment), the crank carries the rod's end at r (Izz_crank + r² m_rod …); B only translates."""
+    _, R = rss_standard
+    base = ld.base_parameters(R)
+    rows = {R.names[i]: dict(zip(R.names, row)) for i, row in zip(base.columns, base.T)}
+    h, r = 0.25, 0.12
+    total = rows["m__L1"]
+    assert all(np.isclose(total[b], 1) for b in ("m__bar1", "m__bar2", "m__L3"))
+    assert np.isclose(rows["Izz__bar1"]["Izz__bar2"], 1) and np.isclose(rows["Izz__bar1"]["m__L3"], h * h)
+    assert np.isclose(rows["mx__bar1"]["mx__bar2"], 1) and np.isclose(rows["mx__bar1"]["m__L3"], h)
+    assert np.isclose(rows["Izz__crank1"]["m__rod1"], r * r) and np.isclose(rows["mx__crank1"]["m__rod1"], r)
+    assert {"Izz__B", "mx__B", "m__crank1", "Izz__L1"} <= set(base.unidentifiable)
+    assert base.rank == 28 and "c_rev" in base.labels and "c_pri" in base.labels

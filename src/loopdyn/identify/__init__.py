@@ -11,3 +11,6 @@ __all__ = ["BaseParameters", "Identification", "Measurements", "Regressor", "bas
 from .excitation import Excitation, excitation, fourier, scaled_condition
 
 __all__ += ["Excitation", "excitation", "fourier", "scaled_condition"]
+from .inertial import inertial_mechanism, standard_names
+
+__all__ += ["inertial_mechanism", "standard_names"]

@@ -1,8 +1,8 @@
 """Base parameters: the combinations of ``π`` the inputs can tell apart.
 
 Over a rich sample of consistent states the stacked regressor ``W`` (N k, n_π) has rank ``r``; a
-rank-revealing QR (column pivoting, columns scaled to unit norm) picks ``r`` independent columns
-and writes the others through them, ``W_dep = W_ind K``, so ``W π = W_ind (π_ind + K π_dep)``:
+rank-revealing QR (in the order the parameters are named, columns scaled to unit norm) keeps ``r``
+independent columns and writes the others through them, ``W_dep = W_ind K``, so ``W π = W_ind (π_ind + K π_dep)``:
 the base parameters are ``π_b = π_ind + K π_dep`` (e.g. ``m_L1 + 2*m_bar + m_L3``).  A parameter
 whose column vanishes does not act on the inputs at all: unidentifiable.
 """
@@ -29,7 +29,7 @@ class BaseParameters:
 
     names: list                 # the regressor's parameters π
     expressions: list           # (r,) SymPy expressions of the base parameters in π
-    T: np.ndarray               # (r, n_π); W π = W[:, columns] / diag(T[:, columns]) · T π
+    T: np.ndarray               # (r, n_π); W π = W[:, columns] T π
     columns: list               # (r,) the columns of W kept (indices into names)
     unidentifiable: list        # names whose column vanishes
     rank: int
@@ -97,20 +97,19 @@ def base_parameters(regressor, q=None, u=None, ud=None, t=0.0, samples: int = 20
     if not cols.size:
         raise ModelError(f"none of the parameters {', '.join(names)} acts on the inputs")
     Ws = W[:, cols] / norms[cols]
-    _, R, piv = scipy.linalg.qr(Ws, mode="economic", pivoting=True)
+    # QR in the order of π (no pivoting): a column that adds nothing to those before it is regrouped into
+    # them, so the parameters named first are the ones kept (m_L1 + 2*m_bar + m_L3, not m_bar + …)
+    R = scipy.linalg.qr(Ws, mode="r")[0][: len(cols)]
     diag = np.abs(np.diag(R))
-    r = int(np.sum(diag > rtol * diag[0]))
-    ind, dep = cols[piv[:r]], cols[piv[r:]]
-    beta = scipy.linalg.solve_triangular(R[:r, :r], R[:r, r:])                 # W_s,dep = W_s,ind beta
-    K = beta * norms[dep][None, :] / norms[ind][:, None]
-    order = np.argsort(ind)                                                    # base parameters in π's order
+    kept = diag > rtol * diag.max()
+    ind, dep = cols[kept], cols[~kept]
+    K = np.linalg.lstsq(Ws[:, kept], Ws[:, ~kept], rcond=None)[0] * norms[dep][None, :] / norms[ind][:, None]
+    r = len(ind)
     T = np.zeros((r, len(names)))
     symbols = [sp.Symbol(nm) for nm in names]
     exprs = []
-    for row, i in enumerate(ind[order]):
-        k = order[row]
+    for row, i in enumerate(ind):
         T[row, i] = 1.0
-        T[row, dep] = np.where(np.abs(K[k]) > 1e-9, K[k], 0.0)
-        T[row] /= T[row][np.flatnonzero(T[row])[0]]        # the first parameter of π in it counts once
+        T[row, dep] = np.where(np.abs(K[row]) > 1e-9, K[row], 0.0)
         exprs.append(sum((_coefficient(c) * symbols[j] for j, c in enumerate(T[row]) if c), sp.Integer(0)))
-    return BaseParameters(list(names), exprs, T, [int(i) for i in ind[order]], dead, r, len(q))
+    return BaseParameters(list(names), exprs, T, [int(i) for i in ind], dead, r, len(q))

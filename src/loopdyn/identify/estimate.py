@@ -48,12 +48,13 @@ def identify(model, data, params, method: str = "wls", window: int = 21, order: 
     if isinstance(data, (str, Path)):
         data = Measurements.from_csv(data, model)
     names = [s.strip() for s in params.split(",")] if isinstance(params, str) else list(params)
-    unknown = [n for n in names if n not in model.parameter_names]
-    if unknown or not names:
-        raise ModelError(f"unknown parameter{'s' * (len(unknown) > 1)} {', '.join(map(repr, unknown)) or '(none given)'}"
-                         f" of {model.name!r} (parameters: {', '.join(model.parameter_names)})")
     if method not in METHODS:
         raise ModelError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
+    unknown = [n for n in names if n not in model.parameter_names]
+    if not names or (unknown and (method in ("nonlinear", "output_error") or not data.inputs)):
+        # the linear methods also take the standard inertial set (loopdyn.identify.inertial), checked there
+        raise ModelError(f"unknown parameter{'s' * (len(unknown) > 1)} {', '.join(map(repr, unknown)) or '(none given)'}"
+                         f" of {model.name!r} (parameters: {', '.join(model.parameter_names)})")
     if not data.inputs or method == "output_error":
         return output_error(model, data, names, window, order, independent, position_noise)
     missing = [a for a in model.input_names if a not in data.inputs]

@@ -14,6 +14,7 @@ import sympy as sp
 from ..compile import generate
 from ..errors import ModelError, UnderactuatedError
 from ..solve.partition import default_independent, partition, resolve_indices
+from .inertial import standard_columns
 
 
 def _parameter_symbols(sym, names) -> list:
@@ -22,26 +23,33 @@ def _parameter_symbols(sym, names) -> list:
     if unknown:
         raise ModelError(f"unknown parameter{'s' * (len(unknown) > 1)} {', '.join(map(repr, unknown))} of "
                          f"{sym.name!r} (parameters: {', '.join(table) or 'none'})")
-    if len(set(names)) != len(names):
-        raise ModelError(f"parameters named twice: {', '.join(names)}")
     return [table[n] for n in names]
 
 
-def linear_terms(sym, names) -> tuple[sp.Matrix, sp.Matrix]:
+def linear_terms(sym, names) -> tuple[sp.Matrix, sp.Matrix, list]:
     """``Y_full`` (n, n_π) and ``τ₀_full`` (n, 1) of ``M u̇ + h = Y_full π + τ₀_full`` in the symbols of
-    ``sym`` and ``u̇`` symbols ``ud_<coordinate>``.  A parameter that enters non-linearly (its
-    column, or another's, still depends on it: a length, an offset) is a :class:`ModelError` naming it."""
-    pi = _parameter_symbols(sym, names)
+    ``sym`` and ``u̇`` symbols ``ud_<coordinate>``, and each ``π`` in the model's parameters.  Names are
+    parameters of the model or standard inertial parameters (``mx__<body>`` …, of a model derived
+    from :func:`~loopdyn.identify.inertial.inertial_mechanism`).  A parameter that enters non-linearly
+    (its column, or another's, still depends on it: a length, an offset) is a :class:`ModelError`
+    naming it."""
     ud = sp.Matrix([sp.Symbol(f"ud_{c}", real=True) for c in sym.coordinate_names])
     E = sym.M * ud + sym.h                                   # the unreduced balance, eq. (19) before Bᵀ
-    Y = E.jacobian(pi)
-    nonlinear = [str(s) for s in pi if s in Y.free_symbols and _depends(Y, s)]
+    standard = standard_columns(sym, E, names)
+    ordinary = [n for n in names if n not in standard]
+    table = dict(zip(ordinary, _parameter_symbols(sym, ordinary)))
+    if len(set(names)) != len(names):
+        raise ModelError(f"parameters named twice: {', '.join(names)}")
+    columns = [standard[n][0] if n in standard else E.diff(table[n]) for n in names]
+    values = [standard[n][1] if n in standard else table[n] for n in names]
+    Y = sp.Matrix.hstack(*columns)
+    nonlinear = [n for n, s in table.items() if s in Y.free_symbols and _depends(Y, s)]
     if nonlinear:
         raise ModelError(f"parameter{'s' * (len(nonlinear) > 1)} {', '.join(map(repr, nonlinear))} of "
                          f"{sym.name!r} enter{'s' * (len(nonlinear) == 1)} the equations non-linearly "
                          "(the regressor's columns depend on them): identify with method='nonlinear'")
-    tau0 = E.xreplace({s: 0 for s in pi})
-    return Y, tau0
+    tau0 = E - Y * sp.Matrix(values) if standard else E.xreplace({s: 0 for s in table.values()})
+    return Y, tau0, values
 
 
 def _depends(Y: sp.Matrix, s: sp.Symbol) -> bool:
@@ -71,7 +79,7 @@ class Regressor:
         self.model, self.names = model, list(names)
         if not self.names:
             raise ModelError("the regressor needs at least one parameter")
-        Yf, tau0 = linear_terms(sym, self.names)
+        Yf, tau0, values = linear_terms(sym, self.names)
         n = model.n
         q, u, ud = ([sp.Symbol(f"_{a}{i}") for i in range(n)] for a in ("q", "u", "a"))
         t, p = sp.Symbol("_t"), [sp.Symbol(f"_p{i}") for i in range(len(sym.parameters))]
@@ -83,7 +91,8 @@ class Regressor:
         self._group = generate("regressor", outputs, {"q": q, "u": u, "ud": ud, "t": [t], "p": p})
         self._shapes = [shape for _, _, shape in outputs]
         self._independent = independent
-        self.columns = [model.parameter_names.index(nm) for nm in self.names]
+        # π from the model's parameters: the standard inertial set from the bodies' m, c, I_c
+        self._values = sp.lambdify([list(sym.parameters)], values, "numpy")
 
     @property
     def ops(self) -> int:
@@ -132,7 +141,8 @@ class Regressor:
     def values(self, params=None) -> np.ndarray:
         """``π`` (n_π,): the model's values of the regressor's parameters (or of ``params``)."""
         p = self.model._p if params is None else self.model._params_array(params)
-        return np.asarray(p)[..., self.columns]
+        out = self._values(np.moveaxis(np.asarray(p, dtype=float), -1, 0))
+        return np.stack([np.broadcast_to(np.asarray(v, dtype=float), p.shape[:-1]) for v in out], axis=-1)
 
     def inputs(self, q, u, ud, t=0.0, pi=None, params=None) -> np.ndarray:
         """``τ = Y π + τ₀`` (N, k); ``pi`` default the model's values."""
