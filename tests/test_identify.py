@@ -100,6 +100,15 @@ def test_pendulum_decay(pendulum):
     assert widths[1] < widths[0] / 1.5
 
 
+def test_output_error_with_a_length(pendulum):
+    """The bars' length h enters non-linearly (the period): fitted with c_rev from the same free decay,
+    from h = 0.27 m, both inside their 95 % intervals."""
+    dec = worked.pendulum_decay(duration=10.0, model=pendulum)
+    fit = ld.identify(pendulum.with_params({"c_rev": 0.003, "h": 0.27}), dec.data, ["c_rev", "h"], window=11)
+    assert fit.method == "output_error" and fit.names[:2] == ["c_rev", "h"]
+    assert _inside(fit, "c_rev", 0.001) and _inside(fit, "h", 0.25)
+
+
 # -- 2. the prismatic-joint experiment -------------------------------------------------------
 
 @pytest.mark.parametrize("coulomb", [0.0, 2.0])

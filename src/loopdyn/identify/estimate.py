@@ -37,14 +37,15 @@ ILL_CONDITIONED = 1e10     # column-scaled regressor beyond this: the parameters
 
 
 def identify(model, data, params, method: str = "wls", window: int = 21, order: int = 3, independent=None,
-             position_noise=None, input_noise=None, iterations: int = 3) -> Identification:
+             position_noise=None, input_noise=None, iterations: int = 3, regressor=None) -> Identification:
     """Estimate ``params`` (names, or one comma-separated string) of ``model`` from ``data``.
 
     ``data``: :class:`~loopdyn.identify.Measurements` or a CSV path (:meth:`Measurements.from_csv`).
     ``window``, ``order``: the Savitzky–Golay differentiator (odd number of samples, degree).
     ``independent``: the measured coordinates that fix the configuration (default: chosen among
     those measured).  ``position_noise`` {coordinate: σ} and ``input_noise`` {input: σ}: sensor
-    noise when known (else estimated).  See the module's text for the methods."""
+    noise when known (else estimated).  ``regressor``: a :class:`Regressor` of ``params`` to reuse
+    (the linear methods; else one is generated).  See the module's text for the methods."""
     if isinstance(data, (str, Path)):
         data = Measurements.from_csv(data, model)
     names = [s.strip() for s in params.split(",")] if isinstance(params, str) else list(params)
@@ -63,7 +64,9 @@ def identify(model, data, params, method: str = "wls", window: int = 21, order: 
     proc = process(model, data, window, order, independent, position_noise)
     tau = np.column_stack([data.inputs[a] for a in model.input_names])[proc.keep]
     fit = _nonlinear if method == "nonlinear" else _linear
-    return fit(model, proc, tau, names, method, input_noise, iterations, window)
+    if regressor is not None and regressor.names != names:
+        raise ModelError(f"the regressor given is of {', '.join(regressor.names)}, not of {', '.join(names)}")
+    return fit(model, proc, tau, names, method, input_noise, iterations, window, regressor)
 
 
 def _weighted_solve(Y, y, var):
@@ -103,9 +106,9 @@ def _propagated(R, proc, pi) -> np.ndarray:
     return var
 
 
-def _linear(model, proc, tau, names, method, input_noise, iterations, window):
+def _linear(model, proc, tau, names, method, input_noise, iterations, window, regressor):
     kin = proc.kin
-    R = Regressor(model, names, independent=proc.names)
+    R = regressor or Regressor(model, names, independent=proc.names)
     Y, tau0 = R(kin.q, kin.u, kin.ud, kin.t)
     y = tau - tau0
     var = np.ones_like(y)
@@ -132,7 +135,7 @@ def _run(model, names, theta, fixed_guess):
     return model.with_params(dict(zip(names, theta)), guess=fixed_guess)
 
 
-def _nonlinear(model, proc, tau, names, method, input_noise, iterations, window):
+def _nonlinear(model, proc, tau, names, method, input_noise, iterations, window, regressor=None):
     theta0 = model.parameter_vector()[[model.parameter_names.index(n) for n in names]]
     t, q0 = proc.kin.t, proc.kin.q[0]
 

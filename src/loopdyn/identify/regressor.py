@@ -115,8 +115,10 @@ class Regressor:
     def projection(self, q, t=0.0, params=None, Q=None):
         """``(BᵀQ)⁻¹ Bᵀ`` (N, k, n): maps the unreduced balance to the inputs (eq. 19); ``Q`` (N, n, k)
         when already evaluated."""
-        model = self.model if params is None or np.ndim(params) > 1 else self.model.with_params(
-            params, guess=self.model.guess)
+        if params is not None and not hasattr(params, "keys") and np.ndim(params) > 1:
+            raise ModelError("the regressor's projection takes one parameter set (a mapping or (npar,)), "
+                             f"got an array of shape {np.shape(params)}")
+        model = self.model if params is None else self.model.with_params(params, guess=self.model.guess)
         q = np.atleast_2d(np.asarray(q, dtype=float))
         p, k = model.n - model.m, model.k
         if k != p:
@@ -131,7 +133,8 @@ class Regressor:
         return np.linalg.solve(BT @ Q, BT)
 
     def __call__(self, q, u, ud, t=0.0, params=None):
-        """``Y`` (N, k, n_π) and ``τ₀`` (N, k) with ``τ = Y π + τ₀`` at each sample."""
+        """``Y`` (N, k, n_π) and ``τ₀`` (N, k) with ``τ = Y π + τ₀`` at each sample; ``params`` one set of
+        the model's parameters (a mapping or (npar,)) for ``Y``, ``B`` and ``Q`` alike."""
         q, u, ud = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (q, u, ud))
         p = self.model._p if params is None else self.model._params_array(params)
         Yf, tau0, Q = self._evaluate(q, u, ud, t, p)

@@ -163,9 +163,11 @@ def design_comparison(model=None, design=None, runs: int = 10, cycles: int = 2):
     model = model or _model(rss_ppap())
     design = design or rss_excitation(model)
     out = {}
+    measured = ["theta1", "theta2", "q3"]
+    R = Regressor(model, RSS_PARAMS, independent=measured)
     for name, traj in (("designed", design.trajectory), ("naive", naive_trajectory(model))):
         fits = [identify(model, rss_measurements(model, traj, cycles, seed=s), RSS_PARAMS, method="wls",
-                         independent=["theta1", "theta2", "q3"], **RSS_FILTER) for s in range(runs)]
+                         independent=measured, regressor=R, **RSS_FILTER) for s in range(runs)]
         est = np.array([f.estimates for f in fits])
         out[name] = (est.std(axis=0, ddof=1), np.mean([f.std for f in fits], axis=0), fits[0].condition)
     return out
