@@ -663,8 +663,9 @@ def cmd_identify(args) -> int:
     except (ValueError, IndexError) as exc:
         raise BadInput(f"data {data_path}: not a results CSV (names row, units row, numbers): {exc}") from None
     independent = args.independent.split(",") if args.independent else None
-    fit = console.run(f"identification ({args.method}), {len(data.t)} samples", identify, model, data, args.params,
-                      method=args.method, window=args.window, order=args.order, independent=independent)
+    method = args.method if data.inputs else "output_error"            # a free response: no input measured
+    fit = console.run(f"identification ({method}), {len(data.t)} samples", identify, model, data, args.params,
+                      method=method, window=args.window, order=args.order, independent=independent)
     print(fit.summary())
     return _footer(console, write_report(fit, out, mech.name))
 
