@@ -16,6 +16,7 @@ from typing import ClassVar
 
 import sympy as sp
 
+from . import joints as _joints
 from .errors import ModelError
 from .transforms import Transform
 
@@ -25,7 +26,8 @@ _LOOP_COMPONENTS = {
     "position": ("x", "y", "z"),
     "pose": ("x", "y", "z", "R00", "R01", "R02", "R10", "R11", "R12", "R20", "R21", "R22"),
 }
-_COMPONENT_NAMES = _LOOP_COMPONENTS["pose"]
+_RELATIVE = ("a.x", "a.y", "a.z", *(f"a.R{i}{j}" for i in range(3) for j in range(3)))   # entries of a_T_b
+_COMPONENT_NAMES = _LOOP_COMPONENTS["pose"] + _RELATIVE
 
 
 @dataclass(frozen=True)
@@ -66,12 +68,16 @@ class Body:
 
 @dataclass(frozen=True)
 class Loop:
-    """Closure ``N_T_a = N_T_b`` (eq. 5) restricted to ``components`` (names from 'x'..'R22')."""
+    """Closure ``N_T_a = N_T_b`` (eq. 5) restricted to ``components``: 'x'..'R22' in base components,
+    'a.x'..'a.R22' entries of the relative pose ``a_T_b`` (:mod:`loopdyn.joints`); ``joint`` and
+    ``axes`` name the joint that chose them, if one did."""
 
     name: str
     frame_a: str
     frame_b: str
     components: tuple
+    joint: str | None = None
+    axes: tuple = ()
 
 
 @dataclass(frozen=True)
@@ -421,6 +427,26 @@ def _vec3(value, what: str) -> sp.Matrix:
     return v
 
 
+def _one_limit(value) -> bool:
+    return value is None or not isinstance(value[0], (list, tuple, type(None)))
+
+
+_ONE = {"role": lambda v: not isinstance(v, (list, tuple)), "guess": lambda v: not isinstance(v, (list, tuple)),
+        "limits": _one_limit}
+
+
+def _per_coordinate(key: str, value, count: int, what: str) -> list:
+    """One value per coordinate of a joint: one value for all (None: unset) or a list of ``count``."""
+    try:
+        if _ONE[key](value):
+            return [value] * count
+    except (TypeError, IndexError, KeyError):
+        raise ModelError(f"{what}: {key}: expected one value or a list of {count}, got {value!r}") from None
+    if len(value) != count:
+        raise ModelError(f"{what}: {key}: expected one value or a list of {count}, got {len(value)}")
+    return list(value)
+
+
 @dataclass(frozen=True)
 class TrajectorySpec:
     """A named prescribed motion: coordinate name -> expression in ``t`` over ``duration`` [s]."""
@@ -469,6 +495,19 @@ def _edits(method):
             raise _derived_error(self.name, f"{method.__name__}() was called")
         return method(self, *args, **kw)
     return checked
+
+
+def _joint_method(kind: str):
+    """``m.<kind>(name, parent, axis | axes, placement, …)``: :meth:`Mechanism.joint` of that kind."""
+    several = len(_joints.CHAIN[kind][0]) > 1 or kind == "free"
+
+    def method(self, name: str, parent: str = BASE, axes=None, placement: Transform | None = None, **kw):
+        return self.joint(kind, name, parent, None if several else axes, placement,
+                          axes=axes if several else None, **kw)
+    method.__name__ = method.__qualname__ = kind
+    method.__doc__ = (f"A {kind} joint in a chain: frame ``name`` on ``parent`` by ``placement * motion(q)``, with "
+                      f"its coordinates; the third argument is its ax{'es' if several else 'is'}. See :meth:`joint`.")
+    return method
 
 
 @dataclass
@@ -652,30 +691,102 @@ class Mechanism:
             if c > a + b + 1e-12 * max(1.0, c):
                 raise ModelError(f"body {name!r}: inertia: principal moments {eig} violate the triangle inequality")
 
+    # -- joints -------------------------------------------------------------------------
+    def joint_coordinates(self, kind: str, name: str, axis=None, axes=None, coordinates=None, role=None,
+                          guess=None, limits=None) -> list:
+        """The coordinates of a chain joint (see :meth:`joint`): those already declared are used as
+        they are, the others declared here; returns their symbols in the joint's order."""
+        what = f"joint {name!r}"
+        moves = _joints.motions(kind, axis, axes, what)
+        names = list(coordinates) if coordinates is not None else _joints.coordinate_names(name, len(moves))
+        if len(names) != len(moves):
+            raise ModelError(f"{what}: a {kind} joint has {len(moves)} coordinate(s), got {len(names)} names")
+        per = {key: _per_coordinate(key, value, len(moves), what)
+               for key, value in (("role", role), ("guess", guess), ("limits", limits))}
+        declared = {c.name: c.symbol for c in self.coordinates}
+        units = _joints.units(kind, axis, axes)
+        out = []
+        for k, q in enumerate(names):
+            if q in declared:
+                given = [key for key in per if per[key][k] is not None]
+                if given:
+                    raise ModelError(f"{what}: coordinate {q!r} is already declared; its {given[0]} is set "
+                                     "where it is declared")
+                out.append(declared[q])
+            else:
+                out.append(self.coordinate(q, per["role"][k] or "auxiliary", per["guess"][k] or 0.0, units[k],
+                                           per["limits"][k]))
+        return out
+
+    @_edits
+    def joint(self, kind: str, name: str, parent: str = BASE, axis=None, placement: Transform | None = None, *,
+              axes=None, coordinates=None, role=None, guess=None, limits=None):
+        """A joint in a chain: frame ``name`` placed on ``parent`` by ``placement * motion(q)``.
+
+        ``kind``: 'revolute' (a rotation about ``axis``, default z), 'prismatic' (a translation
+        along it), 'cylindrical' (translation then rotation, same axis), 'planar' (two translations
+        in the plane normal to ``axis``, then the rotation about it), 'universal' (rotations about
+        ``axes``, default x then the new y), 'spherical' (``axes`` z, y, x: Euler angles) and 'free'
+        (translations along the parent's x, y, z, then the spherical rotations).  Axes are 'x', 'y',
+        'z' or 3-vectors, in the frame after ``placement``.  The coordinates are named
+        ``coordinates`` (default: ``name`` for one, ``name_1 … name_k``) with ``role`` (default
+        auxiliary), ``guess`` and ``limits``, each one value or one per coordinate; units rad or m.
+        Returns the coordinate's symbol (one-coordinate joints) or a tuple of them.
+        """
+        syms = self.joint_coordinates(kind, name, axis, axes, coordinates, role, guess, limits)
+        placement = Transform() if placement is None else placement
+        if not isinstance(placement, Transform):
+            raise ModelError(f"joint {name!r}: placement must be built from rot_*/trans, got "
+                             f"{type(placement).__name__}")
+        self.frame(name, parent, placement * _joints.motion_transform(_joints.motions(kind, axis, axes), syms))
+        return syms[0] if len(syms) == 1 else tuple(syms)
+
+    revolute, prismatic, cylindrical, planar, universal, spherical, free = (
+        _joint_method(k) for k in ("revolute", "prismatic", "cylindrical", "planar", "universal", "spherical", "free"))
+
     # -- constraints ----------------------------------------------------------------------
     @_edits
-    def loop(self, frame_a: str, frame_b: str, components="position", name: str | None = None) -> None:
+    def loop(self, frame_a: str, frame_b: str, components=None, name: str | None = None, joint: str | None = None,
+             axis=None, axes=None) -> None:
         """Close a loop: ``frame_a`` and ``frame_b`` (reached by two chains) coincide (eq. 5).
 
-        ``components``: 'pose' (all 12 entries of the 3×4 part of T), 'position', or a list
-        such as ``['x', 'y']`` or ``['x', 'R01']`` (the base-frame components that must agree).
+        ``components``: 'pose' (all 12 entries of the 3×4 part of T), 'position' (the default), or a
+        list such as ``['x', 'y']`` or ``['x', 'R01']`` (the base-frame components that must agree) or
+        entries ``'a.x'``, ``'a.R02'`` of the relative pose ``a_T_b``.  Or ``joint``, the joint the two
+        frames make, which picks the rows: 'spherical' (3 position rows), 'universal' (position and
+        ``e_i^a ⊥ e_j^b`` for ``axes=(i, j)``, default x of a and y of b), 'revolute' (position and the
+        two rows that keep the ``axis`` of a and b aligned, default z), 'cylindrical', 'prismatic',
+        'planar' (``axis`` its normal) and 'fixed' (the pose, six rows).
         """
         self._need_frame(frame_a, "loop: frame")
         self._need_frame(frame_b, "loop: frame")
         if frame_a == frame_b:
             raise ModelError(f"loop closure between frame {frame_a!r} and itself closes nothing")
+        what = f"loop {frame_a!r}-{frame_b!r}"
+        if joint is not None:
+            if components is not None:
+                raise ModelError(f"{what}: give components= or joint=, not both")
+            comps = _joints.loop_components(joint, axis, axes, what)
+            used = _joints.loop_axes(joint, axis, axes)
+        elif axis is not None or axes is not None:
+            raise ModelError(f"{what}: axis= and axes= belong to a joint= closing the loop")
+        else:
+            comps, used = self._components(components if components is not None else "position", what), ()
+        self.loops.append(Loop(name or f"{frame_a}={frame_b}", frame_a, frame_b, tuple(comps), joint, tuple(used)))
+
+    @staticmethod
+    def _components(components, what: str) -> tuple:
         if isinstance(components, str):
             comps = _LOOP_COMPONENTS.get(components, (components,))
         elif isinstance(components, (list, tuple)):
             comps = tuple(components)
         else:
-            raise ModelError(f"loop {frame_a!r}-{frame_b!r}: components must be 'pose', 'position' or a list, "
-                             f"got {components!r}")
+            raise ModelError(f"{what}: components must be 'pose', 'position' or a list, got {components!r}")
         bad = [c for c in comps if c not in _COMPONENT_NAMES]
         if bad or not comps:
-            raise ModelError(f"loop {frame_a!r}-{frame_b!r}: unknown components {bad}; use 'pose', 'position' "
-                             f"or a list from {', '.join(_COMPONENT_NAMES)}")
-        self.loops.append(Loop(name or f"{frame_a}={frame_b}", frame_a, frame_b, tuple(comps)))
+            raise ModelError(f"{what}: unknown components {bad}; use 'pose', 'position' or a list from "
+                             f"{', '.join(_COMPONENT_NAMES)}")
+        return comps
 
     @_edits
     def constraint(self, expr, name: str | None = None) -> None:

@@ -37,9 +37,17 @@ def raw_rows(mech: Mechanism) -> list[Row]:
     rows = []
     for loop in mech.loops:
         Ta, Tb = mech.pose(loop.frame_a), mech.pose(loop.frame_b)
-        Ra = Rb = None
+        Ra = Rb = Tab = Rab = None
         for comp in loop.components:
-            if comp in _COMPONENT_INDEX:
+            if comp.startswith("a."):           # an entry of the relative pose a_T_b (loopdyn.joints)
+                if Tab is None:
+                    Tab = Ta.inv() * Tb          # the chains' shared leading rotations cancel here
+                if comp[2:] in _COMPONENT_INDEX:
+                    expr = Tab.p[_COMPONENT_INDEX[comp[2:]]]
+                else:
+                    Rab = Tab.R if Rab is None else Rab
+                    expr = Rab[int(comp[3]), int(comp[4])]
+            elif comp in _COMPONENT_INDEX:
                 i = _COMPONENT_INDEX[comp]
                 expr = Ta.p[i] - Tb.p[i]
             else:

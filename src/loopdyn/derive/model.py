@@ -268,6 +268,9 @@ def derive(mech: Mechanism, seed: int = 0, progress=None) -> "SymbolicModel":
 
 
 def _loop_rotations(mech, kin) -> dict:
-    """``N_R_a`` of every loop closed on rotation components, for its transmitted moment."""
-    return {loop.frame_a: kin.pose(loop.frame_a).R for loop in mech.loops
-            if any(c.startswith("R") for c in loop.components)}
+    """``N_R_a`` of every loop closed on rotation components or relative ones (and ``N_R_b`` on relative
+    rotations), for its transmitted force and moment."""
+    frames = [f for loop in mech.loops for f, used in
+              ((loop.frame_a, any(c.startswith(("R", "a.")) for c in loop.components)),
+               (loop.frame_b, any(c.startswith("a.R") for c in loop.components))) if used]
+    return {f: kin.pose(f).R for f in dict.fromkeys(frames)}

@@ -14,9 +14,11 @@ from .four_bar_pose import four_bar_pose
 from .n_four_bar import n_four_bar
 from .pendulum import pendulum
 from .quick_return import quick_return
+from .rpr3 import rpr3
 from .rrr3 import rrr3
 from .rss_ppap import rss_ppap, rss_ppap_trajectory
 from .slider_crank import slider_crank
+from .stewart_gough import stewart_gough
 
 CATALOGUE = {
     "bennett": bennett,
@@ -27,10 +29,12 @@ CATALOGUE = {
     "n_four_bar": n_four_bar,
     "pendulum": pendulum,
     "quick_return": quick_return,
+    "rpr3": rpr3,
     "rrr3": rrr3,
     "rss_ppap": rss_ppap,
     "slider_crank": slider_crank,
     "slider_crank_rigid": lambda: slider_crank(rigid=True),
+    "stewart_gough": stewart_gough,
 }
 
 
@@ -40,4 +44,4 @@ def path(name: str) -> Path:
 
 
 __all__ = ["CATALOGUE", "bennett", "bricard", "delta", "five_bar", "four_bar_pose", "n_four_bar", "path", "pendulum",
-           "quick_return", "rrr3", "rss_ppap", "rss_ppap_trajectory", "slider_crank"]
+           "quick_return", "rpr3", "rrr3", "rss_ppap", "rss_ppap_trajectory", "slider_crank", "stewart_gough"]

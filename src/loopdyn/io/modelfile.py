@@ -16,17 +16,21 @@ import yaml
 
 from ..errors import ModelError
 from ..mechanism import LOAD_TYPES, Mechanism, _LOOP_COMPONENTS
+from . import repeat
 from .expressions import parse, to_text, transform_to_text
 
 FORMAT = 1
-_TOP = {"loopdyn", "name", "description", "parameters", "coordinates", "frames", "bodies", "loops", "constraints",
-        "nonholonomic", "speeds", "loads", "actuators", "end_effector", "trajectories", "simulations"}
+_TOP = {"loopdyn", "name", "description", "parameters", "coordinates", "frames", "joints", "bodies", "loops",
+        "constraints", "nonholonomic", "speeds", "loads", "actuators", "end_effector", "trajectories", "simulations",
+        "repeat"}
 _KEYS = {
     "parameter": ({"value"}, {"unit"}),
     "coordinate": ({"role"}, {"guess", "unit", "limits"}),
     "frame": ({"parent"}, {"transform"}),
     "body": ({"name", "frame", "mass"}, {"com", "inertia"}),
-    "loop": ({"a", "b"}, {"name", "components"}),
+    "loop": ({"a", "b"}, {"name", "components", "joint", "axis", "axes"}),
+    "joint": ({"type", "name"}, {"parent", "axis", "axes", "placement", "coordinates", "role", "guess", "limits"}),
+    "repeat": ({"for"}, set(repeat.SECTIONS)),
     "constraint": ({"expr"}, {"name"}),
     "nonholonomic": ({"coefficients"}, {"name", "rhs"}),
     "speeds": (set(), {"X", "y", "V", "w"}),
@@ -56,6 +60,7 @@ class _Reader:
     def __init__(self, file, text: str):
         self.file = file
         self.lines: dict[str, int] = {}
+        self.extra: dict = {}          # section -> [(name, key path, spec)] made by repeat: blocks
         loader = None
         try:
             loader = _LOADER(text)
@@ -143,10 +148,10 @@ class _Reader:
         """``(name, key path, spec)`` of each entry of a section: a mapping by name (``named``) or a
         list (name None); each spec is checked against ``kind``'s keys when given."""
         if named:
-            items = ((str(k), f"{section}.{k}", v) for k, v in self.mapping(data.get(section, {}), section).items())
+            items = [(str(k), f"{section}.{k}", v) for k, v in self.mapping(data.get(section, {}), section).items()]
         else:
-            items = ((None, f"{section}[{i}]", v) for i, v in enumerate(self.sequence(data.get(section, []), section)))
-        for name, path, spec in items:
+            items = [(None, f"{section}[{i}]", v) for i, v in enumerate(self.sequence(data.get(section, []), section))]
+        for name, path, spec in items + self.extra.get(section, []):
             yield name, path, (self.mapping(spec, path, kind) if kind else spec)
 
     def sequence(self, value, path):
@@ -237,6 +242,7 @@ def loads(text: str, file="<string>") -> Mechanism:
         raise r.error(unknown[0], f"unknown key {unknown[0]!r} (expected {', '.join(sorted(_TOP))})")
     if data.get("loopdyn", FORMAT) != FORMAT:
         raise r.error("loopdyn", f"format version {data['loopdyn']!r} is not supported (expected {FORMAT})")
+    r.extra = repeat.expand(r, data)
     m = Mechanism(r.name(data.get("name"), "name", Path(str(file)).stem),
                   description=r.name(data.get("description"), "description", ""))
     symbols = {}
@@ -253,10 +259,7 @@ def loads(text: str, file="<string>") -> Mechanism:
                                          r.name(spec.get("unit"), f"{path}.unit", ""), _limits(r, spec, path))
     symbols["t"] = m.t
     speeds = {f"u_{c.name}": m.speed_symbol(c.name) for c in m.coordinates}
-    for name, path, spec in r.entries(data, "frames", "frame", named=True):
-        with r.at(path):
-            T = parse(spec.get("transform", "trans(0, 0, 0)"), symbols, transforms=True)
-            m.frame(str(name), r.name(spec["parent"], f"{path}.parent"), T)
+    _read_frames(r, data, m, symbols)
     _read_bodies(r, data, m, symbols)
     _read_constraints(r, data, m, symbols)
     _read_loads(r, data, m, symbols, {**symbols, **speeds})
@@ -268,6 +271,62 @@ def loads(text: str, file="<string>") -> Mechanism:
             m.end_effector = frame
     _read_studies(r, data, m, symbols, {**symbols, **speeds})
     return m
+
+
+def _joint_args(r, spec, path, symbols) -> dict:
+    """The keyword arguments of ``Mechanism.joint_coordinates`` from a joint entry."""
+    def axis(value, where):
+        return r.name(value, where) if not isinstance(value, list) else _vector(r, value, where, symbols)
+
+    out = {"kind": r.name(spec["type"], f"{path}.type"), "name": r.name(spec["name"], f"{path}.name")}
+    if spec.get("axis") is not None:
+        out["axis"] = axis(spec["axis"], f"{path}.axis")
+    if spec.get("axes") is not None:
+        out["axes"] = [axis(a, f"{path}.axes[{i}]") for i, a in enumerate(r.sequence(spec["axes"], f"{path}.axes"))]
+    if spec.get("coordinates") is not None:
+        out["coordinates"] = [r.name(c, f"{path}.coordinates") for c in r.sequence(spec["coordinates"],
+                                                                                   f"{path}.coordinates")]
+    for key, read in (("role", r.name), ("guess", r.number)):
+        if spec.get(key) is not None:
+            value = spec[key]
+            out[key] = [read(v, f"{path}.{key}") for v in value] if isinstance(value, list) else read(value, f"{path}.{key}")
+    if spec.get("limits") is not None:
+        value = r.sequence(spec["limits"], f"{path}.limits")
+        per = bool(value) and all(isinstance(v, list) or v is None for v in value)
+        out["limits"] = [None if v is None else _limits(r, {"limits": v}, path) for v in value] if per else \
+            _limits(r, spec, path)
+    return out
+
+
+def _read_frames(r, data, m, symbols):
+    """Frames and joints, in the order their parents allow (a joint may sit on a frame and a frame on
+    a joint); the joints' coordinates are declared first, so any transform may use them."""
+    joints = []
+    for _, path, spec in r.entries(data, "joints", "joint"):
+        with r.at(path):
+            args = _joint_args(r, spec, path, symbols)
+            for sym in m.joint_coordinates(**args):
+                symbols[str(sym)] = sym
+        joints.append((path, spec, args))
+    pending = [("frame", name, path, spec) for name, path, spec in r.entries(data, "frames", "frame", named=True)]
+    pending += [("joint", None, path, (spec, args)) for path, spec, args in joints]
+    def parent(item):
+        kind, _, path, spec = item
+        return r.name((spec[0] if kind == "joint" else spec).get("parent", "N"), f"{path}.parent")
+
+    while pending:       # in file order, each as soon as its parent exists; none can: the first one's error
+        ready = [item for item in pending if parent(item) == "N" or parent(item) in m.frames][:1] or pending[:1]
+        kind, name, path, spec = item = ready[0]
+        with r.at(path):
+            if kind == "frame":
+                m.frame(str(name), parent(item), parse(spec.get("transform", "trans(0, 0, 0)"), symbols,
+                                                       transforms=True))
+            else:
+                spec, args = spec
+                placement = parse(spec.get("placement", "trans(0, 0, 0)"), symbols, transforms=True)
+                m.joint(args["kind"], args["name"], parent(item), args.get("axis"), placement,
+                        axes=args.get("axes"), coordinates=args.get("coordinates"))
+        pending.remove(item)
 
 
 def _read_bodies(r, data, m, symbols):
@@ -283,8 +342,12 @@ def _read_bodies(r, data, m, symbols):
 def _read_constraints(r, data, m, symbols):
     for _, path, spec in r.entries(data, "loops", "loop"):
         with r.at(path):
-            m.loop(r.name(spec["a"], f"{path}.a"), r.name(spec["b"], f"{path}.b"), spec.get("components", "position"),
-                   r.name(spec.get("name"), f"{path}.name", ""))
+            joint = None if spec.get("joint") is None else r.name(spec["joint"], f"{path}.joint")
+            axes = None if spec.get("axes") is None else [r.name(a, f"{path}.axes") for a in
+                                                          r.sequence(spec["axes"], f"{path}.axes")]
+            axis = None if spec.get("axis") is None else r.name(spec["axis"], f"{path}.axis")
+            m.loop(r.name(spec["a"], f"{path}.a"), r.name(spec["b"], f"{path}.b"), spec.get("components"),
+                   r.name(spec.get("name"), f"{path}.name", ""), joint, axis, axes)
     for _, path, spec in r.entries(data, "constraints", "constraint"):
         with r.at(path):
             m.constraint(parse(spec["expr"], symbols), r.name(spec.get("name"), f"{path}.name", ""))
@@ -409,6 +472,14 @@ def _components_text(components):
     return list(components)
 
 
+def _loop_text(lp):
+    out = {"name": lp.name, "a": lp.frame_a, "b": lp.frame_b}
+    if not getattr(lp, "joint", None):
+        return {**out, "components": _components_text(lp.components)}
+    axes = {} if not lp.axes else {"axis": lp.axes[0]} if len(lp.axes) == 1 else {"axes": list(lp.axes)}
+    return {**out, "joint": lp.joint, **axes}
+
+
 def to_data(m: Mechanism) -> dict:
     """The model-file data of a Mechanism (what :func:`save` writes)."""
     data = {"loopdyn": FORMAT, "name": m.name}
@@ -422,8 +493,7 @@ def to_data(m: Mechanism) -> dict:
                       for name, f in m.frames.items()}
     data["bodies"] = [{"name": b.name, "frame": b.frame, "mass": to_text(b.mass), "com": _vec_text(b.com),
                        "inertia": _inertia_text(b.inertia)} for b in m.bodies]
-    data["loops"] = [{"name": lp.name, "a": lp.frame_a, "b": lp.frame_b, "components": _components_text(lp.components)}
-                     for lp in m.loops]
+    data["loops"] = [_loop_text(lp) for lp in m.loops]
     if m.constraints:
         data["constraints"] = [{"name": c.name, "expr": to_text(c.expr)} for c in m.constraints]
     if m.nonholonomic:

@@ -19,6 +19,13 @@ component of ``T_a − T_b``, so ``Jᵀλ`` is the generalised force of
   r_j × Λ_j`` (``r_j``, ``Λ_j``: the j-th columns of ``R_a`` and ``Λ``): a **moment**
   ``T = Σ_j r_j × Λ_j`` on ``frame_a``'s body and ``−T`` on ``frame_b``'s.
 
+* relative rows ``a.x a.y a.z`` (the position ``e_i^a·(p_b − p_a)`` of ``b`` in ``a``, see
+  :mod:`loopdyn.joints`): a force ``F = Σ λ_i e_i^a`` on ``frame_b``'s body at its origin and ``−F``
+  on ``frame_a``'s body at the same point (at ``a``'s origin: ``−F`` and the moment
+  ``−(p_b − p_a) × F``);
+* relative rotation rows ``a.Rij`` (``e_i^a·e_j^b``): a moment ``Σ λ_ij e_i^a × e_j^b`` on
+  ``frame_a``'s body and minus it on ``frame_b``'s.
+
 ``force`` and ``moment`` are those on ``frame_a`` in base components.  A component the loop does
 not constrain (not requested, or identically zero: the tree's own joints carry that load, as a
 prismatic guide carries its normal force) contributes nothing (zero).  Rows dropped as
@@ -82,19 +89,34 @@ def reaction_forces(model, t, q, u, ud, tau) -> Reactions:
     force, moment = {}, {}
     for loop in model.symbolic.mechanism.loops:
         F, Lam = np.zeros((len(q), 3)), np.zeros((len(q), 3, 3))
+        Fa, Lab = np.zeros((len(q), 3)), np.zeros((len(q), 3, 3))   # relative rows: in a's components
         for comp in loop.components:
             label = f"{loop.name}:{comp}"
             value = lam[:, column[label]] if label in column else (np.nan if label in eliminated else 0.0)
-            if comp in _POSITION:
-                F[:, _POSITION[comp]] = value
+            relative, key = comp.startswith("a."), comp.removeprefix("a.")
+            if key in _POSITION:
+                (Fa if relative else F)[:, _POSITION[key]] = value
             else:
-                Lam[:, int(comp[1]), int(comp[2])] = value
-        force[loop.name] = F
-        moment[loop.name] = np.zeros((len(q), 3))
+                (Lab if relative else Lam)[:, int(key[1]), int(key[2])] = value
+        M = np.zeros((len(q), 3))
         if np.any(Lam != 0):            # NaN too
             R = _rotation(model, loop.frame_a, q, t)
-            moment[loop.name] = np.cross(np.swapaxes(R, -1, -2), np.swapaxes(Lam, -1, -2)).sum(axis=1)
+            M += np.cross(np.swapaxes(R, -1, -2), np.swapaxes(Lam, -1, -2)).sum(axis=1)
+        if np.any(Fa != 0):
+            Fb = np.einsum("...ij,...j->...i", _rotation(model, loop.frame_a, q, t), Fa)   # on b, at b's origin
+            d = _origin(model, loop.frame_b, q, t) - _origin(model, loop.frame_a, q, t)
+            F, M = F - Fb, M - np.cross(d, Fb)
+        if np.any(Lab != 0):
+            Ra, Rb = _rotation(model, loop.frame_a, q, t), _rotation(model, loop.frame_b, q, t)
+            ab = np.cross(Ra[:, :, :, None], Rb[:, :, None, :], axis=1)     # (N, 3, i, j): e_i^a × e_j^b
+            M += np.einsum("nij,ncij->nc", Lab, ab)
+        force[loop.name], moment[loop.name] = F, M
     return Reactions(t, lam, labels, force, moment, residual)
+
+
+def _origin(model, frame, q, t) -> np.ndarray:
+    """Base position (N, 3) of a frame's origin (a compiled group of the model)."""
+    return model.points(q, t)[..., model.point_names.index(frame), :]
 
 
 def _rotation(model, frame, q, t) -> np.ndarray:
