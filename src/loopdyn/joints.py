@@ -98,7 +98,8 @@ def _axes(kind: str, table: dict, axis, axes, what: str) -> tuple:
 
 def motions(kind: str, axis=None, axes=None, what: str = "joint") -> list:
     """``[(R | P, axis), …]``, one elementary motion per coordinate of a chain joint."""
-    return CHAIN[kind][1](_axes(kind, CHAIN, axis, axes, what))
+    given = _axes(kind, CHAIN, axis, axes, what)
+    return CHAIN[kind][1](given)
 
 
 def units(kind: str, axis=None, axes=None) -> list:
