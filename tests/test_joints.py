@@ -4,6 +4,7 @@ computations written here (statics by line geometry and by virtual work, inverse
 Newton–Euler)."""
 import importlib
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -11,6 +12,8 @@ import sympy as sp
 
 import loopdyn as ld
 from loopdyn.examples import rpr3, stewart_gough
+from loopdyn.io import ModelFileError, loads
+from test_modelfile import same_equations
 
 rpr3_module = importlib.import_module("loopdyn.examples.rpr3")      # the package's names are the functions
 sg_module = importlib.import_module("loopdyn.examples.stewart_gough")
@@ -288,3 +291,94 @@ def test_rpr3_mobility(planar3):
     report = ld.mobility(planar3)
     assert (report.n, report.m, report.p, report.ee_rotations, report.ee_translations) == (9, 6, 3, 1, 2)
     assert len(report.vanishing) == 9          # z and the two axis rows of each planar revolute loop
+
+
+# -- model files: joints and repeat ------------------------------------------------------------
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _block(path, heading):
+    """The first YAML block after ``heading`` in a document."""
+    text = path.read_text().split(heading, 1)[1]
+    return text.split("```yaml\n", 1)[1].split("```", 1)[0]
+
+
+@pytest.mark.parametrize("document, heading, build", [
+    ("README.md", "## Joints", stewart_gough), ("docs/model-format.md", "## Repetition", rpr3)])
+def test_documented_joint_files_are_the_examples(document, heading, build):
+    """The screens of YAML in the README and the format document derive the examples' equations."""
+    text = _block(ROOT / document, heading)
+    assert len(text.splitlines()) < 60
+    m = loads(text, "doc.yaml")
+    same_equations(ld.derive(m), ld.derive(build()))
+    assert [c.guess for c in m.coordinates] == [c.guess for c in build().coordinates]
+
+
+JOINTS = """\
+loopdyn: 1
+name: arm
+parameters:
+  L: 0.5
+joints:
+- {type: revolute, name: elbow, parent: upper_end, coordinates: [b]}
+- {type: revolute, name: shoulder, parent: N, coordinates: [a], role: actuator, guess: 0.1}
+frames:
+  upper_end: {parent: shoulder, transform: 'trans(L, 0, 0)'}
+  hand: {parent: elbow, transform: 'trans(L + 0*b, 0, 0)'}
+bodies:
+- {name: hand, frame: hand, mass: 1.0}
+"""
+
+
+def test_frames_and_joints_in_any_order():
+    m = loads(JOINTS, "arm.yaml")
+    assert m.coordinate_names() == ["b", "a"]                           # the joints' coordinates first
+    assert list(m.frames) == ["shoulder", "upper_end", "elbow", "hand"]  # each as soon as its parent exists
+    a, b = m.symbol("a"), m.symbol("b")
+    L = m.symbol("L")
+    expected = ld.rot_z(a) * ld.trans(L, 0, 0) * ld.rot_z(b) * ld.trans(L, 0, 0)
+    assert sp.simplify(m.pose("hand").matrix - expected.matrix) == sp.zeros(4, 4)
+    assert m.coordinates[1].role == "actuator" and m.coordinates[0].role == "auxiliary"
+
+
+REPEAT = """\
+loopdyn: 1
+name: fan
+parameters:
+  L: 0.5
+repeat:
+- for: {k: [1, 2, 3], ang: [0, 2*pi/3, 4*pi/3]}
+  joints:
+  - {type: revolute, name: 'blade{k}', parent: N, placement: 'rot_z({ang})', coordinates: ['q{k}']}
+  frames:
+    'tip{k}': {parent: 'blade{k}', transform: 'trans(L, 0, 0)'}
+  bodies:
+  - {name: 'm{k}', frame: 'tip{k}', mass: 1.0}
+  actuators:
+  - {name: 'tau{k}', joint: 'q{k}'}
+"""
+
+
+def test_repeat_makes_one_entry_per_value():
+    m = loads(REPEAT, "fan.yaml")
+    assert m.coordinate_names() == ["q1", "q2", "q3"] and [a.name for a in m.actuators] == ["tau1", "tau2", "tau3"]
+    q2 = m.symbol("q2")
+    assert m.frames["blade2"].transform.matrix == (ld.rot_z(2 * sp.pi / 3) * ld.rot_z(q2)).matrix
+
+
+@pytest.mark.parametrize("old, new, path, line, message", [
+    ("'q{k}'", "'q{j}'", "repeat[0].joints[0]", 8, r"\{j\} is not one of the repeat's values \(k, ang\)"),
+    ("ang: [0, 2*pi/3, 4*pi/3]", "ang: [0, 2*pi/3]", "repeat[0].for", 6, "one value per repetition"),
+    ("ang: [0, 2*pi/3, 4*pi/3]", "ang: [0, [1], 2]", "repeat[0].for.ang", 6, "numbers or expressions"),
+    ("  bodies:", "  colour: red\n  bodies:", "repeat[0].colour", 11, "unknown key 'colour' in repeat"),
+    ("placement: 'rot_z({ang})'", "placement: 'rot_z({ang}) * os.system(1)'", "repeat[0].joints[0]", 8,
+     "only plain function names"),
+    ("type: revolute", "type: hinge", "repeat[0].joints[0]", 8, "joint type 'hinge'"),
+])
+def test_repeat_errors_name_the_block(old, new, path, line, message):
+    text = REPEAT.replace(old, new)
+    assert text != REPEAT
+    with pytest.raises(ModelFileError, match=message) as info:
+        loads(text, "fan.yaml")
+    assert (info.value.path, info.value.line) == (path, line)
