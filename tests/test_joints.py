@@ -223,12 +223,10 @@ def test_stewart_mobility(platform):
 
 # -- planar 3-RPR ------------------------------------------------------------------------------
 
-def _newton_euler(model, kin):
-    """Leg forces τ (N, 3) and pin forces F (N, 3, 2) on the platform from Newton–Euler, with the
-    kinematics of every body written here from the platform's motion alone."""
-    par = {p.name: p.value for p in model.symbolic.mechanism.parameters}
+def _newton_euler(par, t):
+    """Leg forces τ (N, 3) and pin forces F (N, 3, 2) on the platform at times ``t`` from Newton–Euler,
+    with the kinematics of every body written here from the platform's motion ('wobble') alone."""
     mp, Ip, m1, c1, I1, m2, c2, I2, g = (par[k] for k in ("m_p", "I_p", "m1", "c1", "I1", "m2", "c2", "I2", "g"))
-    t = kin.t
     w = 2 * np.pi
     x, y, phi = 0.05 * np.sin(w * t), 0.03 * (1 - np.cos(w * t)), 0.2 * np.sin(w * t)
     v = np.stack([0.05 * w * np.cos(w * t), 0.03 * w * np.sin(w * t)], -1)
@@ -279,12 +277,25 @@ def test_rpr3_inverse_dynamics_equals_newton_euler(planar3):
     spec = planar3.symbolic.mechanism.trajectories["wobble"]
     kin = ld.inverse_kinematics(planar3, ld.Trajectory.from_spec(spec, planar3.symbolic.t), np.linspace(0, 1, 201))
     result = ld.inverse_dynamics(planar3, kin, reactions=True)
-    tau, F = _newton_euler(planar3, kin)
+    tau, F = _newton_euler({p.name: p.value for p in planar3.symbolic.mechanism.parameters}, kin.t)
     scale = np.abs(tau).max()
     assert np.abs(result.tau - tau).max() < 1e-12 * scale          # measured 1e-13 of 26 N
     for i in range(3):     # the loop's reaction on the leg (frame a) is minus the pin force on the platform
         assert np.abs(result.reactions.force[f"leg{i + 1}"][:, :2] + F[:, i]).max() < 1e-12 * scale
     assert np.abs(result.tau).max() > 1.0       # the motion and gravity load the legs
+
+
+def test_rpr3_command_line_inputs_equal_newton_euler(tmp_path, monkeypatch, capsys):
+    """``loopdyn inverse-dynamics rpr3`` writes the inputs Newton–Euler gives at the CSV's times."""
+    from loopdyn.cli import main
+    from loopdyn.io import read_csv
+    monkeypatch.chdir(tmp_path)
+    assert main(["inverse-dynamics", "rpr3", "--out", "id.csv", "--quiet"]) == 0
+    names, units, rows = read_csv(tmp_path / "id.csv")
+    col = {n: rows[:, i] for i, n in enumerate(names)}
+    tau, _ = _newton_euler({p.name: p.value for p in rpr3().parameters}, col["t"])
+    assert units[names.index("f1")] == "N" and len(col["t"]) == 1001
+    assert np.abs(np.stack([col[f"f{i}"] for i in (1, 2, 3)], -1) - tau).max() < 1e-11 * np.abs(tau).max()
 
 
 def test_rpr3_mobility(planar3):
