@@ -9,6 +9,7 @@ Arguments and output paths are checked before any work; a run asks at most
 from __future__ import annotations
 
 import argparse
+import csv
 import sys
 import tempfile
 import time
@@ -174,6 +175,8 @@ def _folder_writable(folder: Path, what: str, path) -> Path:
 def _trajectory(args, mech):
     from .trajectory import Trajectory
     coords = mech.coordinate_names()
+    if getattr(args, "motion_from", None):
+        return _motion_from(args, mech)
     motion = _assignments(args.motion, mech, coords, "--motion", symbols="t")
     if motion:
         return Trajectory.from_expressions(motion, mech.t, _duration(args.duration, 1.0))
@@ -186,6 +189,25 @@ def _trajectory(args, mech):
     traj = Trajectory.from_spec(spec, mech.t)
     return traj if args.duration is None else Trajectory(traj.names, traj.position, traj.velocity,
                                                          traj.acceleration, _duration(args.duration, spec.duration))
+
+
+def _motion_from(args, mech):
+    """``--motion-from data.csv``: the CSV's columns named after coordinates, through a cubic spline."""
+    from .trajectory import Trajectory
+    if args.motion or args.trajectory:
+        raise BadInput("--motion-from: give it instead of --motion and --trajectory, not with them")
+    try:
+        with open(args.motion_from, newline="", encoding="utf-8") as handle:
+            header = [h.strip() for h in next(csv.reader(handle), [])]
+    except (OSError, UnicodeDecodeError, csv.Error) as exc:
+        raise BadInput(f"--motion-from {args.motion_from}: cannot read it as CSV ({exc})") from None
+    names = [h for h in header if h in mech.coordinate_names()]
+    if not names:
+        raise BadInput(f"--motion-from {args.motion_from}: no column is a coordinate of {mech.name!r} "
+                       f"(coordinates: {', '.join(mech.coordinate_names())})")
+    traj = Trajectory.from_csv(args.motion_from, names)
+    return traj if args.duration is None else Trajectory(traj.names, traj.position, traj.velocity,
+                                                         traj.acceleration, _duration(args.duration, traj.duration))
 
 
 def _outputs(args, default):
@@ -663,6 +685,9 @@ def _trajectory_args(p):
     p.add_argument("--trajectory", help="a named trajectory of the model file (default: the first)")
     p.add_argument("--motion", action="append", metavar="COORD=EXPR",
                    help="prescribe a coordinate as an expression in t (repeatable), instead of --trajectory")
+    p.add_argument("--motion-from", metavar="CSV",
+                   help="prescribe the coordinates named in a CSV's header (a column t [s], a units row "
+                        "allowed) through a cubic spline of its rows, instead of --trajectory")
     p.add_argument("--duration", type=float, help="seconds (default: the trajectory's)")
     p.add_argument("--dt", type=float, default=1e-3,
                    help=f"sample step [s] (default: %(default)s; at most {MAX_SAMPLES:,} samples)")

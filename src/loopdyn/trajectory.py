@@ -5,11 +5,17 @@ of the independent coordinates, which is what :meth:`Trajectory.sample` returns.
 """
 from __future__ import annotations
 
+import csv
 import functools
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import sympy as sp
+
+from .errors import ModelError
+
+KINDS = ("quintic", "cubic_spline")
 
 
 @dataclass(frozen=True)
@@ -37,6 +43,45 @@ class Trajectory:
         """From a mechanism's named trajectory (:class:`~loopdyn.mechanism.TrajectorySpec`)."""
         return cls.from_expressions(spec.motion, t, spec.duration)
 
+    @classmethod
+    def from_waypoints(cls, times, values, names=None, kind: str = "quintic", bc_type="not-a-knot") -> "Trajectory":
+        """Through waypoints: ``times`` (K,) increasing [s], ``values`` (K, p) (or (K,) for one
+        coordinate, or a dict {name: (K,)}) of the coordinates ``names``.
+
+        ``kind``: 'quintic' moves from each waypoint to the next by the rest-to-rest blend
+        :func:`quintic` (speed and acceleration zero at every waypoint: point-to-point motion);
+        'cubic_spline' passes through them with continuous speed and acceleration (SciPy's
+        ``CubicSpline``, end conditions ``bc_type``: 'not-a-knot', 'clamped' for zero end speeds,
+        'natural').  Before the first and after the last waypoint the ends are held (zero rates).
+        The duration is the last time.
+        """
+        names, t, X = _waypoints(times, values, names)
+        if kind == "quintic":
+            functions = _quintic_pieces(t, X)
+        elif kind == "cubic_spline":
+            functions = _spline(t, X, bc_type)
+        else:
+            raise ModelError(f"waypoints: kind must be one of {', '.join(KINDS)}, got {kind!r}")
+        return cls(names, *functions, duration=float(t[-1]))
+
+    @classmethod
+    def from_csv(cls, path, names=None, kind: str = "cubic_spline", bc_type="not-a-knot") -> "Trajectory":
+        """Through the rows of a CSV file: a header naming ``t`` [s] and coordinates, optionally a
+        row of units (as loopdyn writes), then numbers; ``names`` picks columns (default: all but
+        ``t``).  Interpolated as :meth:`from_waypoints` with ``kind``."""
+        header, rows = _read_table(Path(path))
+        if "t" not in header:
+            raise ModelError(f"{path}: no column 't' (the times) in the header {header}")
+        names = [h for h in header if h != "t"] if names is None else list(names)
+        missing = [n for n in names if n not in header]
+        if missing:
+            raise ModelError(f"{path}: no column {missing[0]!r} (columns: {', '.join(header)})")
+        data = {h: rows[:, i] for i, h in enumerate(header)}
+        try:
+            return cls.from_waypoints(data["t"], {n: data[n] for n in names}, kind=kind, bc_type=bc_type)
+        except ModelError as exc:
+            raise ModelError(f"{path}: {exc}") from None
+
     def sample(self, times):
         """``(q̄, q̄̇, q̄̈)``, each (N, p), at ``times`` (N,)."""
         return self.position(times), self.velocity(times), self.acceleration(times)
@@ -58,3 +103,92 @@ def _lambdified(X: tuple, t) -> tuple:
 def quintic(sigma):
     """The rest-to-rest blend ``s(σ) = 10σ³ - 15σ⁴ + 6σ⁵`` (0 -> 1 with zero end rates)."""
     return 10 * sigma**3 - 15 * sigma**4 + 6 * sigma**5
+
+
+def _waypoints(times, values, names) -> tuple:
+    """``(names, t (K,), X (K, p))`` checked: finite, times strictly increasing, shapes agreeing."""
+    if isinstance(values, dict):
+        if names is not None:
+            raise ModelError("waypoints: give names= or a dict of values, not both")
+        names, values = tuple(values), np.column_stack([np.asarray(v, dtype=float) for v in values.values()])
+    t = np.asarray(times, dtype=float)
+    X = np.asarray(values, dtype=float)
+    X = X[:, None] if X.ndim == 1 else X
+    names = tuple([names] if isinstance(names, str) else names or ())
+    if t.ndim != 1 or len(t) < 2 or X.shape != (len(t), len(names)):
+        raise ModelError(f"waypoints: expected times (K,) with K >= 2 and values (K, {len(names)}) for "
+                         f"{', '.join(names) or 'names= (none given)'}, got {t.shape} and {X.shape}")
+    for what, arr in (("times", t), ("values", X)):
+        if not np.isfinite(arr).all():
+            k = int(np.argwhere(~np.isfinite(arr))[0][0])
+            raise ModelError(f"waypoints: {what} must be finite (row {k}: {arr[k]})")
+    steps = np.diff(t)
+    if (steps <= 0).any():
+        k = int(np.flatnonzero(steps <= 0)[0])
+        raise ModelError(f"waypoints: times must increase (t[{k}] = {t[k]} then t[{k + 1}] = {t[k + 1]})")
+    return names, t, X
+
+
+def _held(t, fn):
+    """``fn`` on times clipped to [t0, tK], its rates zero outside (the ends held)."""
+    def call(times, order):
+        times = np.asarray(times, dtype=float)
+        inside = ((times >= t[0]) & (times <= t[-1]))[..., None]
+        out = fn(np.clip(times, t[0], t[-1]), order)
+        return out if order == 0 else np.where(inside, out, 0.0)
+    return tuple(functools.partial(call, order=k) for k in range(3))
+
+
+def _quintic_pieces(t, X):
+    """Rest-to-rest quintic blends from each waypoint to the next."""
+    def fn(times, order):
+        k = np.clip(np.searchsorted(t, times, side="right") - 1, 0, len(t) - 2)
+        h = (t[k + 1] - t[k])[..., None]
+        sigma = ((times - t[k]) / (t[k + 1] - t[k]))[..., None]
+        dX = X[k + 1] - X[k]
+        blend = (quintic(sigma), 30 * sigma**2 * (1 - sigma) ** 2 / h,          # s, ds/dt
+                 60 * sigma * (1 - sigma) * (1 - 2 * sigma) / h**2)[order]      # d²s/dt²
+        return (X[k] if order == 0 else 0.0) + dX * blend
+    return _held(t, fn)
+
+
+def _spline(t, X, bc_type):
+    from scipy.interpolate import CubicSpline
+    try:
+        spline = CubicSpline(t, X, axis=0, bc_type=bc_type)
+    except ValueError as exc:
+        raise ModelError(f"waypoints: cubic spline: {exc}") from None
+    return _held(t, lambda times, order: spline(times, order))
+
+
+def _read_table(path: Path) -> tuple:
+    """Header and (rows, columns) float array of a CSV file; a second row of units is skipped."""
+    try:
+        with path.open(newline="", encoding="utf-8") as handle:
+            rows = [r for r in csv.reader(handle) if r]
+    except OSError as exc:
+        raise ModelError(f"{path}: cannot read: {exc.strerror}") from None
+    except (UnicodeDecodeError, csv.Error) as exc:
+        raise ModelError(f"{path}: not a CSV text file ({exc})") from None
+    if len(rows) < 2:
+        raise ModelError(f"{path}: expected a header and at least two rows of numbers")
+    header = [h.strip() for h in rows[0]]
+    body = rows[1:]
+    if body and not _numeric(body[0]):
+        body = body[1:]                                   # a row of units
+    out = []
+    for k, row in enumerate(body):
+        if len(row) != len(header) or not _numeric(row):
+            raise ModelError(f"{path}: row {k + 1} is not {len(header)} numbers: {row[:6]}")
+        out.append([float(v) for v in row])
+    if len(out) < 2:
+        raise ModelError(f"{path}: expected at least two rows of numbers")
+    return header, np.array(out)
+
+
+def _numeric(row) -> bool:
+    try:
+        [float(v) for v in row]
+    except ValueError:
+        return False
+    return True
