@@ -84,6 +84,7 @@ def test_joint_methods_and_coordinates():
     assert [c.guess for c in m.coordinates[1:]] == [0.1, 0.2] and m.coordinates[2].role == "end_effector"
     m.coordinate("s", "auxiliary", guess=0.5, unit="m")
     assert m.prismatic("P", "U", "z", coordinates=["s"]) == m.symbol("s") and len(m.coordinates) == 4  # reused
+    before = len(m.coordinates)
     for call, message in [
         (lambda: m.joint("hinge", "h"), "joint type 'hinge' is not one of"),
         (lambda: m.universal("V", "N", ("x",)), "takes 2 axes"),
@@ -99,6 +100,7 @@ def test_joint_methods_and_coordinates():
     ]:
         with pytest.raises(ld.ModelError, match=message):
             call()
+    assert len(m.coordinates) == before          # a refused joint declares nothing
 
 
 # -- loops closed by a joint -------------------------------------------------------------------

@@ -499,7 +499,7 @@ def _edits(method):
 
 def _joint_method(kind: str):
     """``m.<kind>(name, parent, axis | axes, placement, …)``: :meth:`Mechanism.joint` of that kind."""
-    several = len(_joints.CHAIN[kind][0]) > 1 or kind == "free"
+    several = len(_joints.CHAIN[kind][0]) > 1
 
     def method(self, name: str, parent: str = BASE, axes=None, placement: Transform | None = None, **kw):
         return self.joint(kind, name, parent, None if several else axes, placement,
@@ -638,15 +638,18 @@ class Mechanism:
     @_edits
     def frame(self, name: str, parent: str = BASE, transform: Transform | None = None) -> str:
         """Frame ``name`` placed by ``parent_T_name`` (eq. 4); returns the name."""
-        if not isinstance(name, str) or not name.isidentifier() or name == BASE or name in self.frames:
-            raise ModelError(f"frame name {name!r} must be a new identifier other than {BASE!r}")
-        self._need_frame(parent, f"frame {name!r}: parent")
+        self._check_new_frame(name, parent)
         transform = transform if transform is not None else Transform()
         if not isinstance(transform, Transform):
             raise ModelError(f"frame {name!r}: transform must be built from rot_*/trans, got {type(transform).__name__}")
         self._check_symbols([sp.Matrix(list(transform.free_symbols))], f"frame {name!r} transform")
         self.frames[name] = Frame(name, parent, transform)
         return name
+
+    def _check_new_frame(self, name: str, parent: str) -> None:
+        if not isinstance(name, str) or not name.isidentifier() or name == BASE or name in self.frames:
+            raise ModelError(f"frame name {name!r} must be a new identifier other than {BASE!r}")
+        self._need_frame(parent, f"frame {name!r}: parent")
 
     def _need_frame(self, name: str, what: str) -> None:
         if name != BASE and name not in self.frames:
@@ -733,11 +736,12 @@ class Mechanism:
         auxiliary), ``guess`` and ``limits``, each one value or one per coordinate; units rad or m.
         Returns the coordinate's symbol (one-coordinate joints) or a tuple of them.
         """
-        syms = self.joint_coordinates(kind, name, axis, axes, coordinates, role, guess, limits)
+        self._check_new_frame(name, parent)          # before any coordinate is declared
         placement = Transform() if placement is None else placement
         if not isinstance(placement, Transform):
             raise ModelError(f"joint {name!r}: placement must be built from rot_*/trans, got "
                              f"{type(placement).__name__}")
+        syms = self.joint_coordinates(kind, name, axis, axes, coordinates, role, guess, limits)
         self.frame(name, parent, placement * _joints.motion_transform(_joints.motions(kind, axis, axes), syms))
         return syms[0] if len(syms) == 1 else tuple(syms)
 
