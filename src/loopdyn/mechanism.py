@@ -3,7 +3,9 @@
 It holds what the paper uses to describe a mechanism (§2): coordinates with
 roles (§2.2), parameters, frames by homogeneous transformations (eq. 3-5),
 bodies, loop closures (eq. 5) and other constraints (eq. 1-2), generalised speed
-definitions (eq. 8-9), loads and actuators.  Every method validates what it is
+definitions (eq. 8-9), loads and actuators.  Joints (:meth:`Mechanism.joint`, ``revolute`` …,
+``loop(..., joint=)``) are a way of writing frames, coordinates and loop rows
+(:mod:`loopdyn.joints`); the frames stay the source of truth.  Every method validates what it is
 given and raises :class:`~loopdyn.errors.ModelError` naming the culprit.
 """
 from __future__ import annotations
