@@ -395,3 +395,45 @@ def test_repeat_errors_name_the_block(old, new, path, line, message):
     with pytest.raises(ModelFileError, match=message) as info:
         loads(text, "fan.yaml")
     assert (info.value.path, info.value.line) == (path, line)
+
+
+
+def _rsur():
+    """A spatial R-S-U-R four-bar: a crank (revolute about z), a coupler on a ball joint at its tip,
+    closed on a rocker (revolute about a tilted axis) by a universal joint: n = 5, m = 4, p = 1."""
+    m = ld.Mechanism("rsur")
+    m.revolute("crank", "N", "z", coordinates=["th"], role="actuator", guess=0.3)
+    m.frame("crank_tip", "crank", ld.trans(0.1, 0, 0))
+    m.spherical("coupler", "crank_tip", guess=[0.65, -0.32, -2.32])
+    m.frame("coupler_end", "coupler", ld.trans(0.35, 0, 0))
+    m.revolute("rocker", "N", "z", ld.trans(0.3, 0.1, 0.1) * ld.rot_y(sp.pi / 4), coordinates=["psi"], guess=1.65)
+    m.frame("rocker_end", "rocker", ld.trans(0.2, 0, 0))
+    m.loop("coupler_end", "rocker_end", joint="universal", axes=("y", "z"), name="U")   # y of a ⊥ z of b
+    for body, length in (("crank", 0.1), ("coupler", 0.35)):
+        m.body(body, body, 1.0, com=(length / 2, 0, 0), inertia=(1e-4, length**2 / 12, length**2 / 12))
+    m.body("rocker", "rocker", 0.5, com=(0.1, 0, 0), inertia=(5e-5, 0.2**2 / 24, 0.2**2 / 24))
+    m.gravity((0, 0, -9.81))
+    return m
+
+
+def test_universal_loop_joint_in_motion():
+    """Free motion of the R-S-U-R under gravity: energy is conserved, and along the run the two
+    frames keep coincident origins and perpendicular axes (y of a, z of b), read from their
+    rotations and positions (not from the loop's rows)."""
+    model = ld.compile(ld.derive(_rsur()))
+    report = ld.mobility(model)
+    assert (report.n, report.m, report.p) == (5, 4, 1)
+    q0 = ld.assemble(model, fixed=["th"])
+    u0 = ld.velocities(model, q0, [6.0], ["th"])
+    r = ld.simulate(model, (0, 1), q0, u0, t_eval=np.linspace(0, 1, 201))
+    assert r.success, r.message
+    T, U, _ = model.energy(r.q, r.u)
+    E = T + U
+    assert np.abs(E - E[0]).max() < 5e-10 * np.abs(E).max()            # measured 4e-11
+    R = model.rotations(r.q)
+    Ra, Rb = (R[:, model.rotation_frames.index(f)] for f in ("coupler_end", "rocker_end"))
+    assert np.abs(np.einsum("ni,ni->n", Ra[:, :, 1], Rb[:, :, 2])).max() < 1e-13   # measured 3e-16
+    P = model.points(r.q)
+    pa, pb = (P[:, model.point_names.index(f)] for f in ("coupler_end", "rocker_end"))
+    assert np.abs(pa - pb).max() < 1e-13
+    assert np.ptp(r.q[:, 0]) > 1.0                                      # it moved
