@@ -9,6 +9,7 @@ from .io import ExpressionError, ModelFileError, load, save
 from .identify import (BaseParameters, Excitation, Identification, Measurements, Regressor, base_parameters,
                        excitation)
 from .identify import identify  # noqa: E402 - the function; the subpackage stays importable as loopdyn.identify.*
+from .io import from_pinocchio, load_mjcf
 from .mechanism import Mechanism
 from .solve import (Approach, Dexterity, Jacobians, Singularities, SingularityReport, characteristic_length, dexterity,
                     global_conditioning_index, jacobians, singularities, singularity,
@@ -27,7 +28,7 @@ __all__ = [
     "Trajectory", "accelerations", "assemble", "assemble_designs", "forward_dynamics", "choose_independent", "inverse_dynamics",
     "inverse_kinematics", "mobility", "partition", "quintic", "simulate", "velocities",
     "LimitError", "Reactions", "reaction_forces", "reactions", "Workspace", "workspace",
-    "ExpressionError", "ModelFileError", "load", "save",
+    "ExpressionError", "ModelFileError", "from_pinocchio", "load", "load_mjcf", "save",
     "BaseParameters", "Excitation", "Identification", "Measurements", "Regressor", "base_parameters", "excitation",
     "identify",
     "AssemblyError", "ConstraintReport", "InconsistentStateError", "LoopdynError", "Mechanism", "ModelError", "NumericModel",

@@ -356,6 +356,42 @@ class JointDamper(Load):
 
 
 @dataclass(frozen=True)
+class Armature(Load):
+    """Rotor inertia on a joint variable ``g(q, t)`` [kg m² or kg]: kinetic energy ``½ a ġ²``.
+
+    An inertia term, not a force: :meth:`inertia` gives its part of ``M`` and ``g*`` (eq. 15-17),
+    ``-F*_k = a g̈ ∂ġ/∂u_k`` with ``g̈ = (∂ġ/∂u) u̇ + (dġ/dt at fixed u)``.
+    """
+
+    name: str
+    variable: sp.Expr
+    inertia_value: sp.Expr
+    KIND: ClassVar[str] = "armature"
+    REQUIRED: ClassVar[tuple] = ("variable", "inertia")
+    OPTIONAL: ClassVar[tuple] = ("name",)
+
+    def generalised(self, kin) -> tuple:
+        return self._zero(kin)
+
+    def inertia(self, kin) -> tuple:
+        """``(M, g*)``: (n, n) and (n, 1), this rotor's part of the inertia forces."""
+        x, a = kin.sub(self.variable), kin.sub(self.inertia_value)
+        gk = kin.gradient_in_u(x)                       # ∂ġ/∂u, a (1, n) row
+        return a * gk.T * gk, a * gk.T * kin.rate(kin.rate(x))   # kin.rate holds u fixed
+
+    def to_data(self, text) -> dict:
+        return {"name": self.name, "variable": text(self.variable), "inertia": text(self.inertia_value)}
+
+    @classmethod
+    def from_data(cls, spec, read):
+        g = read.expr("variable")
+        return cls(read.name("name", f"armature_{g}"), g, read.expr("inertia"))
+
+    def check(self, mech):
+        mech._check_symbols([self.variable, self.inertia_value], f"armature {self.name}")
+
+
+@dataclass(frozen=True)
 class Actuator:
     """An input ``τ``: along a joint variable, as a force at a point, or as a torque on a frame."""
 
@@ -877,6 +913,12 @@ class Mechanism:
         """Viscous friction [N s/m or N m s/rad] on the rate of a joint variable ``g(q)``."""
         g, c = _scalar(variable, "joint damper"), _scalar(damping, "joint damper")
         self.add_load(JointDamper(name or f"damper_{g}", g, c))
+
+    @_edits
+    def armature(self, variable, inertia, name: str | None = None) -> None:
+        """Rotor inertia [kg m² or kg] on a joint variable ``g(q)``: adds ``½ a ġ²`` to the kinetic energy."""
+        g, a = _scalar(variable, "armature"), _scalar(inertia, "armature")
+        self.add_load(Armature(name or f"armature_{g}", g, a))
 
     @_edits
     def actuator(self, name: str, joint=None, frame: str | None = None, direction=None, point=(0, 0, 0),

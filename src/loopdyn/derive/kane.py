@@ -50,6 +50,10 @@ def inertia_terms(kin: Kinematics):
             wk = kin.partials(w)
             M += wk.T * I * wk                                       # T* = -α·I - ω×I·ω (eq. 16-17)
             gstar += wk.T * (I * kin.rate_vector(w) + _cross(w, I * w))
+    for load in kin.mech.loads:                                      # rotor inertias (armature)
+        if hasattr(load, "inertia"):
+            dM, dg = load.inertia(kin)
+            M, gstar = M + dM, gstar + dg
     return M.applyfunc(pythagoras), gstar
 
 
