@@ -123,3 +123,23 @@ def test_rssr_inverse_dynamics_equal_pinocchio(rssr):
     x = np.linalg.lstsq(np.hstack([Q, Jc.T]), lhs, rcond=None)[0]
     assert abs(np.hstack([Q, Jc.T]) @ x - lhs).max() < 1e-12
     assert abs(tau - x[:2]).max() < 1e-13 * max(1.0, abs(x[:2]).max())
+
+
+def test_cli_info_and_convert(tmp_path, capsys):
+    """``loopdyn info robot.xml`` reports the mobility; ``convert`` writes a model file that
+    derives the same M and h (the rotor and the dampers kept)."""
+    from loopdyn.cli import main
+    assert main(["info", str(RSSR), "--quiet"]) == 0
+    assert "degrees of freedom p = 2" in capsys.readouterr().out
+    out = tmp_path / "rssr.yaml"
+    assert main(["convert", str(RSSR), str(out)]) == 0
+    text = out.read_text()
+    assert "type: armature" in text and text.count("type: joint_damper") == 2
+    a = ld.compile(ld.derive(ld.load_mjcf(RSSR)))
+    b = ld.compile(ld.derive(ld.load(out)))
+    rng = np.random.default_rng(1)
+    q, u = rng.normal(size=5), rng.normal(size=5)
+    for x, y in zip(a.dynamics(q, u)[:2], b.dynamics(q, u)[:2]):
+        assert abs(x - y).max() < 1e-14
+    assert main(["info", str(tmp_path / "missing.xml")]) == 2   # bad input: one line, no traceback
+    assert "does not exist" in capsys.readouterr().err

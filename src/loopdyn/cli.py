@@ -58,6 +58,9 @@ def _mechanism(spec: str):
     from . import examples
     from .io import load
     path = Path(spec)
+    if path.suffix.lower() == ".xml":              # MJCF, through Pinocchio's parser
+        from .io import load_mjcf
+        return load_mjcf(path)
     if path.suffix in (".yaml", ".yml") or path.exists():
         try:
             return load(path)
@@ -258,6 +261,15 @@ def cmd_info(args) -> int:
     if mech.trajectories or mech.simulations:
         print(f"trajectories: {', '.join(mech.trajectories) or 'none'}; "
               f"simulations: {', '.join(mech.simulations) or 'none'}")
+    return 0
+
+
+def cmd_convert(args) -> int:
+    """A model (MJCF or YAML) written as a loopdyn model file; nothing is derived."""
+    from .io import save
+    mech = _mechanism(args.model)
+    save(mech, args.output)
+    print(f"{args.output}: {mech.name}, {len(mech.coordinates)} coordinates, {len(mech.loops)} loops")
     return 0
 
 
@@ -742,7 +754,7 @@ def _sub(sub, name, fn, help_, example, model=True):
     p = sub.add_parser(name, help=help_, description=help_, epilog=f"example:\n  {example}",
                        formatter_class=argparse.RawDescriptionHelpFormatter)
     if model:
-        p.add_argument("model", help="a model file (.yaml) or a built-in example name")
+        p.add_argument("model", help="a model file (.yaml), an MJCF file (.xml) or a built-in example name")
     p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     p.set_defaults(func=fn)
     return p
@@ -782,6 +794,9 @@ def build_parser() -> argparse.ArgumentParser:
     _sub(sub, "examples", cmd_examples, "list the built-in examples", "loopdyn examples", model=False)
     _sub(sub, "info", cmd_info, "coordinates, constraints, dof of the system and the end-effector",
          "loopdyn info slider_crank")
+    c = _sub(sub, "convert", cmd_convert, "write a model (an MJCF .xml or a model file) as a loopdyn model file",
+             "loopdyn convert robot.xml model.yaml")
+    c.add_argument("output", help="the model file to write (.yaml)")
     e = _sub(sub, "equations", cmd_equations, "print f, J, M, h, Q and B (eq. 12) as text or LaTeX",
              "loopdyn equations slider_crank --only J,B --independent q1,q2 --latex")
     e.add_argument("--only", help="comma-separated subset of f,J,w,bias,M,h,Q,B")
