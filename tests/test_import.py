@@ -59,7 +59,7 @@ def test_cassie_imports():
     floating = ld.load_mjcf(CASSIE)
     fixed = ld.load_mjcf(CASSIE, fix_base=True)
     assert len(floating.coordinates) == pmodel.nv == 32 and len(fixed.coordinates) == 26
-    assert [lp.joint for lp in floating.loops] == ["spherical"] * 4
+    assert [lp.components for lp in floating.loops] == [("a.x", "a.y", "a.z")] * 4
     mass = sum(float(b.mass) for b in floating.bodies)
     assert abs(mass - sum(Y.mass for Y in pmodel.inertias)) < 1e-12
     rotors = {str(a.variable): float(a.inertia_value) for a in floating.loads if isinstance(a, ld.mechanism.Armature)}
@@ -71,7 +71,7 @@ def test_cassie_imports():
 def test_rssr_structure(rssr):
     mech, model, _, _ = rssr
     assert model.coordinate_names == ["crank", "rod_1", "rod_2", "rod_3", "rocker"]
-    assert len(mech.loops) == 1 and mech.loops[0].joint == "spherical"
+    assert len(mech.loops) == 1 and mech.loops[0].components == ("a.x", "a.y", "a.z")
     assert ld.mobility(model).p == 2          # the crank and the rod's spin about its own axis
 
 
@@ -143,3 +143,72 @@ def test_cli_info_and_convert(tmp_path, capsys):
         assert abs(x - y).max() < 1e-14
     assert main(["info", str(tmp_path / "missing.xml")]) == 2   # bad input: one line, no traceback
     assert "does not exist" in capsys.readouterr().err
+
+
+LEG = ["left-hip-roll", "left-hip-yaw", "left-hip-pitch", "left-achilles-rod", "left-knee", "left-shin",
+       "left-tarsus", "left-heel-spring", "left-foot-crank", "left-plantar-rod", "left-foot"]
+
+
+def test_cassie_leg_equals_pinocchio():
+    """Cassie's left leg, pelvis fixed (13 coordinates, 2 ``connect`` closures): at random consistent
+    states loopdyn's M and h equal Pinocchio's CRBA and RNEA of the whole floating robot restricted
+    to the leg (base and right leg at rest), and eq. (19) equals Pinocchio's closed-loop balance
+    ``Sᵀ(M v̇ + nle + D v) = J_cᵀ λ + τ`` solved for the independent inputs."""
+    from scipy.linalg import null_space
+    mech = ld.load_mjcf(CASSIE, fix_base=True, exclude=["right-hip-roll"])
+    model = ld.compile(ld.derive(mech))
+    pmodel, points, _ = pin.buildModelAndConstraintsFromMJCF(str(CASSIE))
+    data = pmodel.createData()
+    leg = [pmodel.getJointId(n) for n in LEG]
+    iv = np.concatenate([np.arange(pmodel.joints[j].idx_v, pmodel.joints[j].idx_v + pmodel.joints[j].nv) for j in leg])
+    closures = [c for c in points if c.joint1_id in leg]
+    assert len(closures) == 2 and len(iv) == model.n == 13
+    Rf, Ef, Edf = _euler_maps()
+    D = np.asarray(pmodel.damping)[iv]
+    rng = np.random.default_rng(7)
+    worst_M = worst_tau = 0.0
+    for _ in range(3):
+        q = ld.assemble(model, model.guess + 0.05 * rng.normal(size=model.n))
+        J, bias = model.velocity(q)[0], model.bias(q, np.zeros(model.n))
+        N = null_space(J)
+        u = N @ rng.normal(size=N.shape[1])
+        bias = model.bias(q, u)
+        ud = N @ rng.normal(size=N.shape[1]) - np.linalg.pinv(J) @ bias
+        # Pinocchio's state: base at the origin at rest, right leg at zero, the ball as a quaternion
+        qp, v, a, S, Sd = pin.neutral(pmodel), np.zeros(pmodel.nv), np.zeros(pmodel.nv), np.eye(13), np.zeros(13)
+        k = 0
+        for j in leg:
+            jm = pmodel.joints[j]
+            if jm.nq == 4:
+                qp[jm.idx_q:jm.idx_q + 4] = pin.Quaternion(np.asarray(Rf(q[k:k + 3]), float)).coeffs()
+                S[k:k + 3, k:k + 3] = Ef(q[k:k + 3])
+                Sd[k:k + 3] = np.ravel(Edf(q[k:k + 3], u[k:k + 3]))
+            else:
+                qp[jm.idx_q] = q[k]
+            k += jm.nv
+        v[iv], a[iv] = S @ u, S @ ud + Sd
+        Mp = pin.crba(pmodel, data, qp)
+        Mp = (np.triu(Mp) + np.triu(Mp, 1).T)[np.ix_(iv, iv)]
+        nle = pin.nonLinearEffects(pmodel, data, qp, v)[iv]
+        M, h = model.dynamics(q, u)[:2]
+        worst_M = max(worst_M, abs(M - S.T @ Mp @ S).max(), abs(h - S.T @ (Mp @ Sd + nle + D * v[iv])).max())
+        # the closures: Pinocchio's anchors coincide and its Jacobians span loopdyn's rows
+        pin.computeJointJacobians(pmodel, data, qp)
+        Jc = []
+        for c in closures:
+            cd = c.createData()
+            c.calc(pmodel, data, cd)
+            Jc.append(c.jacobian(pmodel, data, cd)[:, iv] @ S)
+        Jc = np.vstack(Jc)
+        assert np.linalg.matrix_rank(np.vstack([J, Jc]), 1e-8) == np.linalg.matrix_rank(J, 1e-8)
+        assert abs(Jc @ u).max() < 1e-10
+        # closed-loop inverse dynamics with inputs along an independent set
+        ind = ld.choose_independent(model, q)
+        Q = np.eye(13)[:, model.index(ind)]
+        lhs = S.T @ (Mp @ (S @ ud + Sd) + nle + D * v[iv])
+        x = np.linalg.lstsq(np.hstack([Q, Jc.T]), lhs, rcond=None)[0]
+        Bq = ld.partition(model, q, ind).B
+        tau = np.linalg.solve(Bq.T @ Q, Bq.T @ (M @ ud + h))            # eq. (19)
+        worst_tau = max(worst_tau, abs(tau - x[:len(ind)]).max() / max(1.0, abs(x[:len(ind)]).max()))
+    print(f"Cassie leg: M, h {worst_M:.1e}; tau {worst_tau:.1e}")
+    assert worst_M < 1e-9 and worst_tau < 1e-9

@@ -27,6 +27,8 @@ class KaneTerms:
 def pythagoras(expr: sp.Expr) -> sp.Expr:
     """Fold ``sin(x)² + cos(x)²`` where an expression holds both squares (cheap, exact)."""
     # in a fixed order: each fold changes what the next one sees, and a set's order follows the hash seed
+    if expr.has(sp.Float):      # imported numbers: expanding products of floats costs minutes, folds little
+        return expr
     squares = [a for a in expr.atoms(sp.Pow) if a.exp == 2 and isinstance(a.base, sp.sin)]
     for p in sorted(squares, key=sp.default_sort_key):
         if sp.cos(p.base.args[0]) ** 2 in expr.atoms(sp.Pow):

@@ -5,8 +5,9 @@ Pinocchio's parsers (URDF, MJCF) do the reading; this module translates what the
 * joint ``j`` on its parent ``λ(j)``: frame ``j`` placed by ``λ(j)_T_j = placement_j * motion_j(q)``
   (eq. 4), the motion made by the joint vocabulary (revolute, prismatic, spherical, free);
 * the inertia of joint ``j``'s body (mass, centre of mass and central inertia in frame ``j``): a body;
-* a 3-D closure (point anchor, ``CONTACT_3D``): a loop closed by a spherical joint between two
-  frames at the anchors; a 6-D one (frame anchor, ``CONTACT_6D``): a loop closed by a fixed joint;
+* a 3-D closure (point anchor, ``CONTACT_3D``): a loop between two frames at the anchors that
+  keeps the position of one in the other's components (a spherical joint's rows, written so that
+  a planar loop's out-of-plane row vanishes identically); a 6-D one (frame anchor, ``CONTACT_6D``): a loop closed by a fixed joint;
 * gravity, joint damping (``model.damping``) and rotor inertia (``model.armature``) of the
   one-coordinate joints.
 
@@ -72,6 +73,37 @@ def _joint_kind(jm) -> tuple:
                      "(revolute, prismatic, spherical and free ones are imported)")
 
 
+def zyx_angles(R) -> list:
+    """Angles ``(a, b, c)`` with ``R = R_z(a) R_y(b) R_x(c)`` (the spherical joint's coordinates)."""
+    R = np.asarray(R)
+    return [float(np.arctan2(R[1, 0], R[0, 0])), float(np.arcsin(np.clip(-R[2, 0], -1, 1))),
+            float(np.arctan2(R[2, 1], R[2, 2]))]
+
+
+def _quaternion_matrix(x, y, z, w) -> np.ndarray:
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+
+
+def joint_guess(kind: str, qj) -> list:
+    """loopdyn's coordinates of one joint from Pinocchio's ``q`` entries ``qj`` (quaternions x, y, z, w)."""
+    qj = [float(c) for c in qj]
+    if kind == "spherical":
+        return zyx_angles(_quaternion_matrix(*qj)) if len(qj) == 4 else qj
+    if kind == "free":
+        return qj[:3] + zyx_angles(_quaternion_matrix(*qj[3:]))
+    return qj[:1] if len(qj) == 1 else [float(np.arctan2(qj[1], qj[0]))]   # unbounded revolute: cos, sin
+
+
+def _reference(model) -> np.ndarray | None:
+    """MJCF's ``qpos0`` (where the closures were measured), if the parser kept it."""
+    for kv in model.referenceConfigurations:
+        if kv.key() == "qpos0":
+            return np.asarray(kv.data())
+    return None
+
+
 def _joint_terms(m: Mechanism, model, j: int, syms, what: str) -> None:
     """Damping and armature of joint ``j``: loads on its coordinate when it has one."""
     jm = model.joints[j]
@@ -87,12 +119,14 @@ def _joint_terms(m: Mechanism, model, j: int, syms, what: str) -> None:
                          f"{len(syms)} coordinates is not imported (only on one-coordinate joints)")
 
 
-def _add_joint(m: Mechanism, model, j: int, frames: list, actuated: set) -> None:
+def _add_joint(m: Mechanism, model, j: int, frames: list, actuated: set, qref) -> None:
     jm, name = model.joints[j], identifier(model.names[j])
     kind, axis = _joint_kind(jm)
     parent = frames[model.parents[j]]
     role = "actuator" if model.names[j] in actuated else None
-    syms = m.joint(kind, name, parent, axis, placement_transform(model.jointPlacements[j]), role=role)
+    guess = None if qref is None else joint_guess(kind, qref[jm.idx_q:jm.idx_q + jm.nq])
+    syms = m.joint(kind, name, parent, axis, placement_transform(model.jointPlacements[j]), role=role,
+                   guess=guess if guess is None or len(guess) > 1 else guess[0])
     syms = syms if isinstance(syms, tuple) else (syms,)
     _joint_terms(m, model, j, syms, f"joint {model.names[j]!r}")
     if role:
@@ -134,7 +168,10 @@ def _add_closure(m: Mechanism, c, k: int, frames: list) -> None:
     label = label if label not in m.frames and f"{label}_a" not in m.frames else f"{label}{k}"
     a = m.frame(f"{label}_a", frames[c.joint1_id], placement_transform(c.joint1_placement))
     b = m.frame(f"{label}_b", frames[c.joint2_id], placement_transform(c.joint2_placement))
-    m.loop(a, b, name=label, joint=kind)
+    if kind == "spherical":     # b's origin in a's components: rows that vanish identically in a planar loop
+        m.loop(a, b, ["a.x", "a.y", "a.z"], name=label)   # are dropped, not chosen at random (base x, y, z)
+    else:
+        m.loop(a, b, name=label, joint=kind)
 
 
 def from_pinocchio(model, constraint_models=(), *, fix_base: bool = False, actuated=(), exclude=(),
@@ -146,7 +183,9 @@ def from_pinocchio(model, constraint_models=(), *, fix_base: bool = False, actua
     root joint becomes a fixed frame at its placement (the base held at the origin).
     ``actuated``: names of Pinocchio joints whose coordinates are actuators, with an input
     ``tau_<coordinate>`` along each.  ``exclude``: names of joints left out with their subtrees
-    (and the closures that reach them), e.g. to study one leg.  Frames are named after the joints, bodies after their
+    (and the closures that reach them), e.g. to study one leg.  The coordinates' guesses are the
+    reference configuration ``qpos0`` when the parser gave one (MJCF: where ``connect`` anchors
+    were measured), else zero.  Frames are named after the joints, bodies after their
     frames, coordinates as the joint vocabulary names them (``free_1 … free_6`` for several).
     """
     actuated, exclude = set(actuated), set(exclude)
@@ -156,7 +195,7 @@ def from_pinocchio(model, constraint_models=(), *, fix_base: bool = False, actua
                          f"(joints: {', '.join(list(model.names)[1:])})")
     m = Mechanism(identifier(name or model.name or "imported"))
     m.description = f"imported from the Pinocchio model {model.name!r}"
-    frames = [BASE]
+    frames, qref = [BASE], _reference(model)
     for j in range(1, model.njoints):
         if model.names[j] in exclude or frames[model.parents[j]] is None:
             frames.append(None)                 # left out with its subtree
@@ -165,7 +204,7 @@ def from_pinocchio(model, constraint_models=(), *, fix_base: bool = False, actua
         if fix_base and root_free:
             _add_fixed_root(m, model, j, frames)
         else:
-            _add_joint(m, model, j, frames, actuated)
+            _add_joint(m, model, j, frames, actuated, qref)
         _add_body(m, model, j, frames[j])
     for k, c in enumerate(constraint_models):
         if frames[c.joint1_id] is not None and frames[c.joint2_id] is not None:
