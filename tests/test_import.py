@@ -204,7 +204,7 @@ def test_cassie_leg_equals_pinocchio():
         assert abs(Jc @ u).max() < 1e-10
         # closed-loop inverse dynamics with inputs along an independent set
         ind = ld.choose_independent(model, q)
-        Q = np.eye(13)[:, model.index(ind)]
+        Q = np.eye(13)[:, list(ind)]
         lhs = S.T @ (Mp @ (S @ ud + Sd) + nle + D * v[iv])
         x = np.linalg.lstsq(np.hstack([Q, Jc.T]), lhs, rcond=None)[0]
         Bq = ld.partition(model, q, ind).B
