@@ -488,11 +488,36 @@ def cmd_simulate(args) -> int:
 def cmd_plot(args) -> int:
     from .plot import FIGURE_SUFFIXES, close, plot_csv
     out = _writable(args.out, "--out", FIGURE_SUFFIXES)
+    if args.x or args.y or args.z:
+        return _plot_sweep(args, out)
     fig = plot_csv(args.results, args.inputs, args.coordinates, args.path, args.title or "")
     fig.savefig(out, dpi=120)
     lines = sum(len(ax.lines) for ax in fig.axes)
     close(fig)
     print(f"plot: {lines} line(s) from {args.results} -> {out}")
+    return 0
+
+
+def _plot_sweep(args, out) -> int:
+    """``loopdyn plot sweep.csv --x P [--y Q] --z METRIC``: a line or a heatmap of a sweep."""
+    from .io import read_table
+    from .plot import PlotError, close, plot_sweep
+    if not (args.x and args.z):
+        raise BadInput("a sweep's plot needs --x PARAMETER and --z METRIC (and --y PARAMETER for a heatmap)")
+    path = Path(args.results)
+    if not path.is_file():
+        raise BadInput(f"{path}: no such file")
+    try:
+        table = read_table(path)
+    except (OSError, ValueError, UnicodeDecodeError) as exc:
+        raise PlotError(f"{path}: not a sweep CSV ({exc})") from None
+    if "status" not in table.columns:
+        raise PlotError(f"{path}: not a sweep CSV (no status column; write one with `loopdyn sweep`)")
+    close(plot_sweep(table, args.x, args.z, args.y, path=out, title=args.title or ""))
+    shown = int((table["status"] == "ok").sum())
+    kind = "heatmap" if args.y else "line"
+    print(f"plot: {kind} of {args.z} over {args.x}{' and ' + args.y if args.y else ''}, {shown} of {len(table)} "
+          f"designs ok -> {out}")
     return 0
 
 
@@ -507,6 +532,91 @@ def cmd_animate(args) -> int:
     print(f"animate: {frames} frames of {mech.name} ({len(model.segments)} segments) -> {out}")
     print(f"  stages: {console.timings()}")
     return 0
+
+
+def _design_axes(items, mech) -> dict:
+    """``["L1=0.15:0.25:11", "m_B=0.4,0.5,0.6"]`` -> {parameter: (a, b, n) | [values]}, checked."""
+    known = [p.name for p in mech.parameters]
+    axes = {}
+    for item in items or []:
+        name, sep, text = (s.strip() for s in item.partition("="))
+        if not sep or name not in known:
+            raise BadInput(f"--param {item!r}: expected NAME=A:B:N or NAME=V1,V2,… with NAME a parameter of "
+                           f"{mech.name!r} ({', '.join(known)})")
+        if name in axes:
+            raise BadInput(f"--param {name}: given twice")
+        try:
+            if ":" in text:
+                a, b, n = text.split(":")
+                axes[name] = (float(a), float(b), int(n))
+                ok = axes[name][2] >= 1
+            else:
+                axes[name] = [float(v) for v in text.split(",")]
+                ok = bool(axes[name])
+        except ValueError:
+            ok = False
+        if not ok or not np.all(np.isfinite(np.asarray(axes[name][:2] if ":" in text else axes[name], dtype=float))):
+            raise BadInput(f"--param {item!r}: A:B:N is N >= 1 values from A to B, V1,V2,… the values (finite numbers)")
+    if not axes:
+        raise BadInput("give at least one --param NAME=A:B:N or NAME=V1,V2,…")
+    return axes
+
+
+def _sweep_task(args, mech):
+    """``--task inverse-dynamics[:TRAJECTORY] | workspace | simulate`` -> (task, description)."""
+    from .study import task
+    kind, _, arg = args.task.partition(":")
+    if kind == "inverse-dynamics":
+        if not mech.trajectories:
+            raise BadInput(f"--task inverse-dynamics: model {mech.name!r} has no trajectories")
+        name = arg or next(iter(mech.trajectories))
+        if name not in mech.trajectories:
+            raise BadInput(f"--task inverse-dynamics:{name}: no trajectory {name!r} in {mech.name!r} "
+                           f"(trajectories: {', '.join(mech.trajectories)})")
+        if args.samples < 2:
+            raise BadInput(f"--samples {args.samples}: give at least 2")
+        return task("inverse_dynamics", trajectory=name, samples=args.samples), \
+            f"inverse dynamics along {name!r}, {args.samples} samples"
+    if kind == "workspace" and not arg:
+        axes = _grid_axes(args.grid, mech.coordinate_names())
+        return task("workspace", axes=axes), f"workspace over {', '.join(axes)}"
+    if kind == "simulate" and not arg:
+        return task("simulate", duration=_duration(args.duration, 1.0)), "direct dynamics from rest"
+    raise BadInput(f"--task {args.task!r}: give inverse-dynamics[:TRAJECTORY], workspace (with --grid) or simulate")
+
+
+def cmd_sweep(args) -> int:
+    from .io import write_table
+    from .study import grid, sweep
+    console = _Console(args.quiet)
+    mech = _mechanism(args.model)
+    designs = grid(_design_axes(args.param, mech))
+    if len(designs) > MAX_SAMPLES:
+        raise BadInput(f"{len(designs):,} designs: the limit is {MAX_SAMPLES:,}")
+    job, what = _sweep_task(args, mech)
+    out = _writable(args.out or f"{mech.name}_sweep.csv", "--out", (".csv",))
+    if args.workers is not None and args.workers < 1:
+        raise BadInput(f"--workers {args.workers}: give at least 1")
+    if args.chunk is not None and args.chunk < 1:
+        raise BadInput(f"--chunk {args.chunk}: give at least 1")
+    model = _numeric(console, mech)
+    client, where = None, "in this process"
+    try:
+        if args.workers is not None or args.scheduler:
+            from .study.cluster import connect
+            client, where = console.run("Dask cluster", connect, args.scheduler, args.workers)
+        table = console.run(f"sweep of {len(designs)} designs", sweep, model, designs, job, client=client,
+                            chunk=args.chunk, progress=console.say)
+    finally:
+        if client is not None:
+            from .study.cluster import disconnect
+            disconnect(client)
+    write_table(out, table)
+    counts = table["status"].value_counts()
+    failed = ", ".join(f"{k} {v}" for k, v in counts.items() if k != "ok")
+    print(f"sweep of {mech.name}: {len(table)} designs over {', '.join(designs.columns)}, {what}, {where}")
+    print(f"  {int(counts.get('ok', 0))} ok" + (f", failed: {failed}" if failed else ""))
+    return _footer(console, [out])
 
 
 def _demo_folder(out: Path) -> Path:
@@ -721,13 +831,16 @@ def build_parser() -> argparse.ArgumentParser:
                         "(default: %(default)s, about a minute where the inputs depend on time)")
     s.add_argument("--out", help="CSV to write")
     s.add_argument("--npz", help="also write the samples as NumPy .npz")
-    pl = _sub(sub, "plot", cmd_plot, "time histories or a 3-D path from a results CSV",
+    pl = _sub(sub, "plot", cmd_plot, "time histories or a 3-D path from a results CSV; a sweep's line or heatmap",
               "loopdyn plot rss_ppap_inverse_dynamics.csv --inputs tau1,tau2 --out fig6.png", model=False)
-    pl.add_argument("results", help="a CSV written by ik, inverse-dynamics or simulate")
+    pl.add_argument("results", help="a CSV written by ik, inverse-dynamics, simulate or sweep")
     pl.add_argument("--inputs", help="input columns to plot (default: all tau*)")
     pl.add_argument("--coordinates", help="coordinate columns to plot")
     pl.add_argument("--path", help="three coordinates for a 3-D path (Fig. 5)")
     pl.add_argument("--title")
+    pl.add_argument("--x", help="a sweep's parameter along the horizontal axis")
+    pl.add_argument("--y", help="a sweep's second parameter: a heatmap")
+    pl.add_argument("--z", help="the sweep's metric drawn (failed designs blank)")
     pl.add_argument("--out", required=True, help="PNG, SVG or PDF")
     a = _sub(sub, "animate", cmd_animate, "stick-figure animation of a result to GIF or MP4",
              "loopdyn animate slider_crank run.csv --out run.gif")
@@ -754,6 +867,23 @@ def build_parser() -> argparse.ArgumentParser:
               "trajectory, and the crossings", "loopdyn singularities five_bar --plot closeness.png")
     _trajectory_args(sg)
     sg.add_argument("--plot", help="closeness over time (PNG/SVG/PDF)")
+    sw = _sub(sub, "sweep", cmd_sweep, "one task over a grid of designs (parameter values) -> CSV, in this "
+              "process or on Dask", "loopdyn sweep five_bar --param L1=0.18:0.24:7 --param mP=0.1,0.2 "
+              "--task inverse-dynamics:circle --out sweep.csv --workers 2")
+    sw.add_argument("--param", action="append", metavar="NAME=A:B:N|V1,V2,…",
+                    help="a parameter's values: N from A to B, or a list (repeatable; the designs are the product)")
+    sw.add_argument("--task", default="inverse-dynamics",
+                    help="inverse-dynamics[:TRAJECTORY] (default, the first trajectory), workspace (with --grid) "
+                         "or simulate (from rest, --duration)")
+    sw.add_argument("--samples", type=int, default=1001, help="inverse-dynamics: samples along the trajectory "
+                    "(default: %(default)s)")
+    sw.add_argument("--grid", action="append", metavar="COORD=LO:HI:COUNT", help="workspace: a grid axis")
+    sw.add_argument("--duration", type=float, help="simulate: seconds (default 1)")
+    sw.add_argument("--out", help="CSV to write (default: MODEL_sweep.csv)")
+    sw.add_argument("--chunk", type=int, help="designs per chunk of work (default: about 16 chunks, at most 64 each)")
+    where = sw.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=int, metavar="N", help="run on a Dask LocalCluster of N worker processes")
+    where.add_argument("--scheduler", metavar="ADDR", help="run on the Dask scheduler at ADDR (tcp://host:8786)")
     dm = _sub(sub, "demo", cmd_demo, "the 2RSS+PPaP end to end: figures 5-7 and a CSV",
               "loopdyn demo --out loopdyn-demo", model=False)
     dm.add_argument("--out", default="loopdyn-demo", help="folder for the outputs (default: %(default)s)")

@@ -1,4 +1,4 @@
-"""Figures of results: time histories (paper Figs. 6-7) and paths in 3-D (Fig. 5).
+"""Figures of results: time histories (paper Figs. 6-7), paths in 3-D (Fig. 5), sweeps.
 
 Every function returns the matplotlib ``Figure`` and, given ``path``, saves it (the format
 follows the suffix: .png, .svg, .pdf).  A headless backend is used; nothing opens a window.
@@ -289,6 +289,48 @@ def plot_workspace_3d(ws, field: str = "type2", path=None, title: str = ""):
         setter(f"{n} [m]")
     ax.set_title(title or f"reachable workspace: {field}")
     ax.legend(loc="upper left")
+    return _finish(fig, path)
+
+
+def _label(name, units) -> str:
+    unit = units.get(name, "")
+    return f"{name} [{unit}]" if unit and unit != "1" else name
+
+
+def plot_sweep(table, x: str, z: str, y: str | None = None, path=None, title: str = ""):
+    """A sweep's metric ``z`` over its designs (a table of :func:`~loopdyn.sweep` or
+    :func:`~loopdyn.io.read_table`; failed designs left blank): against parameter ``x`` as a line
+    (markers at the designs), or over ``x`` and ``y`` as a heatmap when the designs form a grid
+    (each pair once), else as points coloured by ``z``.  Labels carry ``table.attrs['units']``."""
+    missing = [c for c in (x, y, z) if c is not None and c not in table.columns]
+    if missing:
+        raise PlotError(f"{', '.join(missing)} not a column of the sweep (columns: {', '.join(map(str, table.columns))})")
+    units = table.attrs.get("units", {})
+    try:
+        values = np.where(table["status"] == "ok", table[z].to_numpy(dtype=float), np.nan) \
+            if "status" in table.columns else table[z].to_numpy(dtype=float)
+        X = table[x].to_numpy(dtype=float)
+        Y = table[y].to_numpy(dtype=float) if y is not None else None
+    except (TypeError, ValueError):
+        raise PlotError(f"{x}, {y}, {z}: plot numeric columns") from None
+    fig, ax = plt.subplots(figsize=(6.0, 4.6 if y else 3.6))
+    if y is None:
+        order = np.argsort(X, kind="stable")
+        ax.plot(X[order], values[order], "o-", lw=1.6, ms=4)
+        ax.set_ylabel(_label(z, units))
+        ax.grid(True, alpha=0.3)
+    else:
+        xs, ys = np.unique(X), np.unique(Y)
+        if len(set(zip(X.tolist(), Y.tolist()))) == len(X) == len(xs) * len(ys):
+            grid = np.full((len(ys), len(xs)), np.nan)
+            grid[np.searchsorted(ys, Y), np.searchsorted(xs, X)] = values
+            shown = ax.pcolormesh(xs, ys, np.ma.masked_invalid(grid), shading="nearest", cmap="viridis")
+        else:
+            shown = ax.scatter(X, Y, c=values, cmap="viridis", s=18)
+        fig.colorbar(shown, ax=ax, label=_label(z, units))
+        ax.set_ylabel(_label(y, units))
+    ax.set_xlabel(_label(x, units))
+    ax.set_title(title or (f"{z} over {x}" + (f" and {y}" if y else "")))
     return _finish(fig, path)
 
 

@@ -18,33 +18,52 @@ import os
 import uuid
 
 from ..errors import ModelError
-from .sweep import CRASHED, failed_rows, failure_kind, run_chunk
+from .sweep import CRASHED, failed_rows, failure_kind, one_line, run_chunk
+
+
+def _distributed():
+    try:
+        import distributed
+    except ImportError:
+        raise ModelError("sweeps on Dask need dask.distributed: pip install 'loopdyn[distributed]'") from None
+    return distributed
 
 
 def local_cluster(workers=None):
     """A ``Client`` on a new ``LocalCluster`` of ``workers`` processes (default one per core),
-    one thread each, no dashboard."""
-    from distributed import Client, LocalCluster
-    cluster = LocalCluster(n_workers=int(workers or os.cpu_count() or 1), threads_per_worker=1, processes=True,
-                           dashboard_address=None, silence_logs=logging.ERROR)
-    return Client(cluster)
+    one thread each, no dashboard; :func:`disconnect` (or ``with``) closes both."""
+    distributed = _distributed()
+    cluster = distributed.LocalCluster(n_workers=int(workers or os.cpu_count() or 1), threads_per_worker=1,
+                                       processes=True, dashboard_address=None, silence_logs=logging.ERROR)
+    return distributed.Client(cluster)
 
 
-def _client(client):
-    """``(client, owned)``: 'local' starts a cluster (owned: closed after), a string is a
-    scheduler address, anything else is taken as a ``distributed.Client``."""
+def connect(address=None, workers=None) -> tuple:
+    """``(client, where)``: the Dask scheduler at ``address``, else a new local cluster of
+    ``workers`` processes; ``where`` says which, for a summary line."""
+    if address is None:
+        client = local_cluster(workers)
+        return client, f"on a Dask LocalCluster of {len(client.scheduler_info()['workers'])} worker processes"
     try:
-        import distributed  # noqa: F401
-    except ImportError:
-        raise ModelError("sweeps on Dask need dask.distributed: pip install 'loopdyn[distributed]'") from None
-    if client == "local":
-        return local_cluster(), True
-    if isinstance(client, str):
-        from distributed import Client
-        try:
-            return Client(client, timeout=30), True
-        except (OSError, TimeoutError) as exc:
-            raise ModelError(f"no Dask scheduler at {client!r} ({exc})") from None
+        return _distributed().Client(address, timeout=30), f"on the Dask scheduler at {address}"
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise ModelError(f"no Dask scheduler at {address!r} ({one_line(exc)})") from None
+
+
+def disconnect(client) -> None:
+    """Close ``client`` and the local cluster it started, if any."""
+    cluster = getattr(client, "cluster", None)
+    client.close()
+    if cluster is not None:
+        cluster.close()
+
+
+def _client(client) -> tuple:
+    """``(client, owned)``: 'local' starts a cluster, a string is a scheduler address (both
+    owned: closed after the sweep); anything else is a ``distributed.Client`` of the caller's."""
+    if client == "local" or isinstance(client, str):
+        return connect(None if client == "local" else client)[0], True
+    _distributed()
     return client, False
 
 
@@ -83,8 +102,5 @@ def run_on_dask(client, shipped, job, names, values, chunks, report) -> list:
             report(e - s)
     finally:
         if owned:
-            cluster = getattr(client, "cluster", None)
-            client.close()
-            if cluster is not None:
-                cluster.close()
+            disconnect(client)
     return [row for s in sorted(rows) for row in rows[s]]
