@@ -36,7 +36,9 @@ def _transcripts():
     """``[(argv, expected lines)]`` of every ``$ loopdyn …`` command shown in the README."""
     text = (ROOT / "README.md").read_text()
     out = []
-    for block in re.findall(r"```\n(.*?)```", text, re.S):
+    for lang, block in re.findall(r"^```(\w*)\n(.*?)^```", text, re.S | re.M):   # fence to fence, in pairs
+        if lang:
+            continue
         for chunk in re.split(r"^\$ ", block, flags=re.M)[1:]:
             command, *lines = chunk.rstrip("\n").split("\n")
             assert command.startswith("loopdyn "), command
@@ -66,7 +68,7 @@ def test_transcripts_are_what_the_commands_print(tmp_path, tmp_path_factory, mon
     monkeypatch.chdir(tmp_path)
     monkeypatch.setenv("LOOPDYN_CACHE", str(tmp_path_factory.getbasetemp() / "cache"))
     shown = _transcripts()
-    assert [argv[0] for argv, _ in shown] == ["demo", "examples", "info", "inverse-dynamics"]
+    assert [argv[0] for argv, _ in shown] == ["demo", "examples", "info", "inverse-dynamics", "sweep", "plot"]
     for argv, expected in shown:
         assert main(argv + ["--quiet"] if argv[0] != "examples" else argv) == 0
         actual = capsys.readouterr().out.rstrip("\n").split("\n")
