@@ -124,3 +124,16 @@ def test_free_fall_energy_is_conserved_along_a_sweep_of_gravity(five_bar):
 
 def test_chunks_depend_on_the_count_alone():
     assert [default_chunk(n) for n in (1, 16, 17, 1000, 100_000)] == [1, 1, 2, 63, 64]
+
+
+def test_closeness_on_every_kth_sample_is_the_minimum_over_those_samples(five_bar):
+    full = ld.sweep(five_bar, {"L1": [0.2]}, "inverse_dynamics", samples=201)
+    strided = ld.sweep(five_bar, {"L1": [0.2]}, "inverse_dynamics", samples=201, closeness_stride=10)
+    spec = ld.examples.five_bar().trajectories["circle"]
+    kin = ld.inverse_kinematics(five_bar, ld.Trajectory.from_spec(spec, five_bar.symbolic.t), np.linspace(0, 1, 201))
+    rep = ld.singularity(five_bar, kin.q[::10], kin.t[::10])                   # samples 0, 10, …, 200
+    assert strided["type2_min"][0] == pytest.approx(rep.type2.min(), rel=1e-12)
+    assert strided["type2_min"][0] >= full["type2_min"][0]
+    assert strided["tau1_peak"][0] == full["tau1_peak"][0]
+    off = ld.sweep(five_bar, {"L1": [0.2]}, "inverse_dynamics", samples=201, closeness=False)
+    assert "type2_min" not in off.columns

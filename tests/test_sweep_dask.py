@@ -95,3 +95,11 @@ def test_a_design_that_kills_its_workers_is_a_crashed_row(five_bar):
     assert "killed the worker" in df["message"][2] and np.isnan(df["theta1"][2])
     serial = ld.sweep(five_bar, {"L1": [0.2, 0.205, 0.215]}, crash_at_021)
     assert np.array_equal(df["theta1"][[0, 1, 3]].to_numpy(), serial["theta1"].to_numpy())
+
+
+def test_client_local_starts_and_closes_its_own_cluster(five_bar):
+    designs = {"L1": [0.2, 0.21, 0.22]}
+    serial = ld.sweep(five_bar, designs, slow_assembly)
+    local = ld.sweep(five_bar, designs, slow_assembly, client="local")
+    _same(serial.drop(columns="pid"), local.drop(columns="pid"))
+    assert os.getpid() not in set(local["pid"])                   # it ran in other processes

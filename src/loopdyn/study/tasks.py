@@ -60,16 +60,22 @@ class InverseDynamics:
     drives (``Qτ`` is the inputs' generalised force, so ``τ_j s_j`` is input j's power); and,
     where the model has p end-effector and p actuated coordinates, ``type1_min`` and
     ``type2_min``, the smallest closeness to a type I / II singularity along the path
-    (:func:`~loopdyn.singularity`, the design's own characteristic length)."""
+    (:func:`~loopdyn.singularity`, the design's own characteristic length) over every
+    ``closeness_stride``-th sample and the last (the closeness' SVDs cost several times the
+    inverse dynamics itself on the 2RSS+PPaP: a stride of 10 makes them a tenth; ``closeness``
+    False leaves them out)."""
 
     trajectory: str | None = None
     samples: int = 1001
     independent: tuple | None = None
+    closeness: bool = True
+    closeness_stride: int = 1
 
     def check(self, model):
         _trajectory_spec(model, self.trajectory)
-        if int(self.samples) != self.samples or self.samples < 2:
-            raise ModelError(f"inverse_dynamics: samples must be an integer >= 2, got {self.samples!r}")
+        for what, value, least in (("samples", self.samples, 2), ("closeness_stride", self.closeness_stride, 1)):
+            if int(value) != value or value < least:
+                raise ModelError(f"inverse_dynamics: {what} must be an integer >= {least}, got {value!r}")
         p = model.n - model.m
         if model.k < p:
             raise UnderactuatedError(p, model.k, f" in {model.name!r}")
@@ -81,7 +87,10 @@ class InverseDynamics:
         traj = Trajectory.from_spec(spec, mech.t)
         Q = model.symbolic.Q
         moving = Q.free_symbols & (set(model.symbolic.coordinates) | {model.symbolic.t})
-        return times, _Sampled(traj.names, traj.sample(times)), _closeness_roles(model), not moving
+        closeness = None
+        if self.closeness and _closeness_roles(model):
+            closeness = np.unique(np.r_[np.arange(0, len(times), int(self.closeness_stride)), len(times) - 1])
+        return times, _Sampled(traj.names, traj.sample(times)), closeness, not moving
 
     def evaluate(self, model, prepared):
         from ..solve import inverse_dynamics, inverse_kinematics, singularity
@@ -97,8 +106,8 @@ class InverseDynamics:
             out[f"{name}_peak"] = float(np.max(np.abs(tau)))
             out[f"{name}_rms"] = float(np.sqrt(np.mean(tau * tau)))
             out[f"{name}_power_peak"] = float(np.max(power[:, j]))
-        if closeness:
-            rep = singularity(model, kin.q, kin.t)
+        if closeness is not None:
+            rep = singularity(model, kin.q[closeness], kin.t[closeness])
             out["type1_min"], out["type2_min"] = float(np.min(rep.type1)), float(np.min(rep.type2))
         return out
 
