@@ -84,3 +84,17 @@ def test_plot_of_a_sweep_refuses_a_results_csv_and_unknown_columns(tmp_path, cap
     assert main(ARGS + ["--out", str(table)]) == 0
     assert main(["plot", str(table), "--x", "L1", "--z", "nope", "--out", str(tmp_path / "x.png")]) == 2
     assert "nope not a column of the sweep" in capsys.readouterr().err
+
+
+def test_sweep_on_a_running_scheduler(tmp_path, capsys):
+    from loopdyn.study.cluster import local_cluster
+    serial, remote = tmp_path / "s.csv", tmp_path / "r.csv"
+    args = ["sweep", "five_bar", "--param", "L1=0.2,0.21", "--samples", "51", "--quiet"]
+    assert main(args + ["--out", str(serial)]) == 0
+    with local_cluster(1) as client:
+        address = client.scheduler.address
+        assert main(args + ["--out", str(remote), "--scheduler", address]) == 0
+        assert f"on the Dask scheduler at {address}" in capsys.readouterr().out
+        assert len(client.scheduler_info()["workers"]) == 1         # the cluster outlives the command
+    a, b = read_table(serial), read_table(remote)
+    _bits(a, b, [c for c in a.columns if c not in ("status", "message", "wall_time")])

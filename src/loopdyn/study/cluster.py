@@ -31,10 +31,11 @@ def _distributed():
 
 def local_cluster(workers=None):
     """A ``Client`` on a new ``LocalCluster`` of ``workers`` processes (default one per core),
-    one thread each, no dashboard; :func:`disconnect` (or ``with``) closes both."""
+    one thread each, its HTTP server on a free port (the scheduler always starts one; 8787 may be
+    taken); :func:`disconnect` (or ``with``) closes both."""
     distributed = _distributed()
     cluster = distributed.LocalCluster(n_workers=int(workers or os.cpu_count() or 1), threads_per_worker=1,
-                                       processes=True, dashboard_address=None, silence_logs=logging.ERROR)
+                                       processes=True, dashboard_address=":0", silence_logs=logging.ERROR)
     return distributed.Client(cluster)
 
 
