@@ -39,15 +39,16 @@ def test_latin_hypercube_puts_one_design_in_every_stratum():
     assert not d.equals(ld.latin_hypercube(bounds, n, seed=4))
 
 
-def _reference(model_values, mech):
-    """The single-design pipeline on a model compiled with the design's values."""
+def _reference(model_values, mech, length):
+    """The single-design pipeline on a model compiled with the design's values (the closeness
+    with the nominal model's characteristic length ``length``, as a sweep takes it)."""
     model = ld.compile(ld.derive(mech), model_values)
     spec = mech.trajectories["circle"]
     times = np.linspace(0, spec.duration, 201)
     kin = ld.inverse_kinematics(model, ld.Trajectory.from_spec(spec, mech.t), times)
     tau = ld.inverse_dynamics(model, kin).tau
     drive = kin.u[:, model.index(["theta1", "theta2"])]          # the joint each motor turns
-    rep = ld.singularity(model, kin.q, kin.t)
+    rep = ld.singularity(model, kin.q, kin.t, length)
     return {"tau1_peak": np.abs(tau[:, 0]).max(), "tau2_rms": np.sqrt(np.mean(tau[:, 1] ** 2)),
             "tau1_power_peak": np.abs(tau[:, 0] * drive[:, 0]).max(),
             "tau2_power_peak": np.abs(tau[:, 1] * drive[:, 1]).max(),
@@ -61,7 +62,7 @@ def test_rows_equal_the_pipeline_on_a_model_compiled_with_the_values(five_bar):
     assert list(df.columns[:2]) == ["L1", "mP"] and {"status", "message", "wall_time"} <= set(df.columns)
     mech = ld.examples.five_bar()
     for i in range(2):
-        ref = _reference({"L1": designs["L1"][i], "mP": designs["mP"][i]}, mech)
+        ref = _reference({"L1": designs["L1"][i], "mP": designs["mP"][i]}, mech, ld.characteristic_length(five_bar))
         for key, value in ref.items():
             assert df[key][i] == pytest.approx(value, rel=1e-12, abs=1e-14), key
     assert df.attrs["units"]["tau1_peak"] == "N m" and df.attrs["units"]["tau1_power_peak"] == "W"
@@ -131,7 +132,7 @@ def test_closeness_on_every_kth_sample_is_the_minimum_over_those_samples(five_ba
     strided = ld.sweep(five_bar, {"L1": [0.2]}, "inverse_dynamics", samples=201, closeness_stride=10)
     spec = ld.examples.five_bar().trajectories["circle"]
     kin = ld.inverse_kinematics(five_bar, ld.Trajectory.from_spec(spec, five_bar.symbolic.t), np.linspace(0, 1, 201))
-    rep = ld.singularity(five_bar, kin.q[::10], kin.t[::10])                   # samples 0, 10, …, 200
+    rep = ld.singularity(five_bar, kin.q[::10], kin.t[::10])                  # samples 0, 10, …, 200
     assert strided["type2_min"][0] == pytest.approx(rep.type2.min(), rel=1e-12)
     assert strided["type2_min"][0] >= full["type2_min"][0]
     assert strided["tau1_peak"][0] == full["tau1_peak"][0]

@@ -7,6 +7,7 @@ import time
 
 import cloudpickle
 import dask
+import distributed  # noqa: F401 - its config defaults loaded before dask.config.set below
 import numpy as np
 import pytest
 
@@ -86,15 +87,16 @@ def test_a_worker_killed_mid_sweep_costs_no_design(five_bar):
 
 
 def test_a_design_that_kills_its_workers_is_a_crashed_row(five_bar):
-    designs = {"L1": [0.2, 0.205, 0.21, 0.215]}
+    designs = {"L1": [0.2, 0.205, 0.21, 0.215, 0.22, 0.225]}
     with dask.config.set({"distributed.scheduler.allowed-failures": 1}):
         with local_cluster(2) as client:
             df = ld.sweep(five_bar, designs, crash_at_021, chunk=2, client=client)
     assert list(df["L1"]) == designs["L1"]
-    assert list(df["status"]) == ["ok", "ok", "crashed", "ok"]
+    assert list(df["status"]) == ["ok", "ok", "crashed", "ok", "ok", "ok"]
     assert "killed the worker" in df["message"][2] and np.isnan(df["theta1"][2])
-    serial = ld.sweep(five_bar, {"L1": [0.2, 0.205, 0.215]}, crash_at_021)
-    assert np.array_equal(df["theta1"][[0, 1, 3]].to_numpy(), serial["theta1"].to_numpy())
+    others = [0, 1, 3, 4, 5]
+    serial = ld.sweep(five_bar, {"L1": [designs["L1"][i] for i in others]}, crash_at_021)
+    assert np.array_equal(df["theta1"][others].to_numpy(), serial["theta1"].to_numpy())
 
 
 def test_client_local_starts_and_closes_its_own_cluster(five_bar):

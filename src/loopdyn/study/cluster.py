@@ -8,8 +8,10 @@ Faults.  When a worker process dies its running tasks go back to the scheduler a
 elsewhere (a killed worker costs time, not designs; every chunk's rows are taken exactly
 once).  A task that has been on ``distributed.scheduler.allowed-failures`` + 1 dying workers
 comes back as ``KilledWorker``: such a chunk is split in two and both halves are submitted
-again, down to single designs; a single design that still kills its workers is a row with
-status ``'crashed'``, never retried for ever.
+again, down to single designs.  A worker's death counts against every task it held, the
+innocent ones queued beside the culprit too, so a single design is judged in quarantine: after
+the other chunks, alone on the cluster, one at a time; one that still kills its workers there is
+a row with status ``'crashed'``, never retried for ever.
 """
 from __future__ import annotations
 
@@ -74,33 +76,44 @@ def run_on_dask(client, shipped, job, names, values, chunks, report) -> list:
     from distributed.scheduler import KilledWorker
     client, owned = _client(client)
     token = uuid.uuid4().hex[:12]
-    rows = {}
+    rows, suspects = {}, []
 
-    def submit(s, e):
-        return client.submit(run_chunk, shipped, job, names, values[s:e], key=f"loopdyn-sweep-{token}-{s}-{e}",
+    def submit(s, e, tag=""):
+        return client.submit(run_chunk, shipped, job, names, values[s:e], key=f"loopdyn-sweep-{token}-{s}-{e}{tag}",
                              pure=False)
+
+    def settle(future, s, e, queue, pending, alone):
+        """Take a finished chunk's rows, or split it, or (a single design) quarantine it."""
+        exc = future.exception() if future.status != "finished" else None
+        if exc is None:
+            rows[s] = future.result()
+        elif isinstance(exc, KilledWorker) and e - s > 1:
+            mid = (s + e) // 2                             # split: the designs that do not crash get through
+            for part in ((s, mid), (mid, e)):
+                new = submit(*part)
+                pending[new] = part
+                queue.add(new)
+            return
+        elif isinstance(exc, KilledWorker) and not alone:
+            suspects.append(s)
+            return
+        else:
+            kind = CRASHED if isinstance(exc, KilledWorker) else failure_kind(exc)
+            why = (f"the design killed the worker process that ran it alone, every time it was tried ({exc})"
+                   if kind == CRASHED else exc)
+            rows[s] = failed_rows(e - s, kind, why)
+        future.release()
+        report(e - s)
+
     try:
         pending = {submit(s, e): (s, e) for s, e in chunks}
         queue = as_completed(list(pending))
         for future in queue:
-            s, e = pending.pop(future)
-            if future.status == "finished":
-                rows[s] = future.result()
-            elif isinstance(future.exception(), KilledWorker) and e - s > 1:
-                mid = (s + e) // 2                         # split: the designs that do not crash get through
-                for part in ((s, mid), (mid, e)):
-                    new = submit(*part)
-                    pending[new] = part
-                    queue.add(new)
-                continue
-            else:
-                exc = future.exception()
-                kind = CRASHED if isinstance(exc, KilledWorker) else failure_kind(exc)
-                why = (f"the design killed the worker process that ran it, every time it was tried ({exc})"
-                       if kind == CRASHED else exc)
-                rows[s] = failed_rows(e - s, kind, why)
-            future.release()
-            report(e - s)
+            settle(future, *pending.pop(future), queue, pending, alone=False)
+        for s in suspects:                                 # quarantine: one design, nothing else running
+            future = submit(s, s + 1, "-alone")
+            queue = as_completed([future])
+            settle(next(iter(queue)), s, s + 1, queue, {}, alone=True)
     finally:
         if owned:
             disconnect(client)

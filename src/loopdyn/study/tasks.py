@@ -60,10 +60,12 @@ class InverseDynamics:
     drives (``Qτ`` is the inputs' generalised force, so ``τ_j s_j`` is input j's power); and,
     where the model has p end-effector and p actuated coordinates, ``type1_min`` and
     ``type2_min``, the smallest closeness to a type I / II singularity along the path
-    (:func:`~loopdyn.singularity`, the design's own characteristic length) over every
+    (:func:`~loopdyn.singularity`) over every
     ``closeness_stride``-th sample and the last (the closeness' SVDs cost several times the
     inverse dynamics itself on the 2RSS+PPaP: a stride of 10 makes them a tenth; ``closeness``
-    False leaves them out)."""
+    False leaves them out).  The closeness homogenises angles and lengths by one characteristic
+    length for every design, the nominal model's (:func:`~loopdyn.characteristic_length`), so
+    that the designs' values compare."""
 
     trajectory: str | None = None
     samples: int = 1001
@@ -89,7 +91,9 @@ class InverseDynamics:
         moving = Q.free_symbols & (set(model.symbolic.coordinates) | {model.symbolic.t})
         closeness = None
         if self.closeness and _closeness_roles(model):
-            closeness = np.unique(np.r_[np.arange(0, len(times), int(self.closeness_stride)), len(times) - 1])
+            from ..solve import characteristic_length
+            every = np.unique(np.r_[np.arange(0, len(times), int(self.closeness_stride)), len(times) - 1])
+            closeness = every, characteristic_length(model)
         return times, _Sampled(traj.names, traj.sample(times)), closeness, not moving
 
     def evaluate(self, model, prepared):
@@ -107,7 +111,8 @@ class InverseDynamics:
             out[f"{name}_rms"] = float(np.sqrt(np.mean(tau * tau)))
             out[f"{name}_power_peak"] = float(np.max(power[:, j]))
         if closeness is not None:
-            rep = singularity(model, kin.q[closeness], kin.t[closeness])
+            every, length = closeness
+            rep = singularity(model, kin.q[every], kin.t[every], length)
             out["type1_min"], out["type2_min"] = float(np.min(rep.type1)), float(np.min(rep.type2))
         return out
 
