@@ -74,7 +74,7 @@ def design_table(model, designs) -> tuple[list, np.ndarray]:
         names, columns = [str(k) for k in designs], [np.atleast_1d(v) for v in designs.values()]
     else:
         raise ModelError(f"designs: give a DataFrame or a mapping of parameter arrays, got {type(designs).__name__}")
-    known = [str(s) for s in model.params]
+    known = model.parameter_names
     unknown = [n for n in names if n not in known]
     if unknown:
         raise ModelError(f"designs: unknown parameter(s) {', '.join(unknown)} of {model.name!r} "

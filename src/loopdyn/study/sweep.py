@@ -4,7 +4,8 @@ The designs are cut into chunks of consecutive rows; a chunk is the unit of work
 in-process and on Dask (:mod:`loopdyn.study.cluster`), so both give the same numbers to the
 last bit.  Per chunk: the task's parameter-free preparation once (a trajectory's samples), the
 designs' reference assemblies carried from the nominal one in one batch
-(:func:`~loopdyn.study.parameters.assemble_designs`), then the task per design.  A design that
+(:func:`~loopdyn.assemble_designs`), then the task per design on a model sharing the nominal
+one's compiled code (:meth:`~loopdyn.NumericModel.with_params`).  A design that
 fails (assembly, a singular configuration, a limit, any exception of the task) is a row with
 its ``status`` and ``message``; it never loses the others.
 """
@@ -19,7 +20,7 @@ import numpy as np
 from ..errors import (AssemblyError, LimitError, LoopdynError, ModelError, SingularConfigurationError,
                       UnderactuatedError)
 from .designs import design_table
-from .parameters import assemble_designs, design_model, parameter_vectors
+from .parameters import design_models, parameter_vectors
 from .shipped import Shipped
 from .tasks import task as make_task
 
@@ -61,19 +62,18 @@ def run_chunk(shipped: Shipped, job, names, values) -> list:
     model = shipped.model()
     try:
         prepared = job.prepare(model)
-        P = parameter_vectors(model, names, values)
-        guesses, ok, messages = assemble_designs(model, P)
+        designs, messages = design_models(model, parameter_vectors(model, names, values))
     except Exception as exc:  # noqa: BLE001 - every design of the chunk is a failing row, the sweep goes on
         return failed_rows(len(values), failure_kind(exc), exc)
     common = (time.perf_counter() - t0) / max(len(values), 1)
     rows = []
-    for i in range(len(values)):
+    for design, why in zip(designs, messages):
         t1 = time.perf_counter()
-        if not ok[i]:
-            rows.append(_row({}, "assembly", one_line(messages[i]), common))
+        if design is None:
+            rows.append(_row({}, "assembly", one_line(why), common))
             continue
         try:
-            metrics = dict(job.evaluate(design_model(model, P[i], guesses[i]), prepared))
+            metrics = dict(job.evaluate(design, prepared))
             status, message = str(metrics.pop("status", "ok")), one_line(metrics.pop("message", ""))
             rows.append(_row(metrics, status, message, common + time.perf_counter() - t1))
         except Exception as exc:  # noqa: BLE001 - a failing design is a row with its reason
