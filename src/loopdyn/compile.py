@@ -9,7 +9,6 @@ trajectory per call), a scalar Python variant on floats (``math``), and C (see
 from __future__ import annotations
 
 import builtins
-import copy
 import functools
 import marshal
 import math
@@ -459,7 +458,8 @@ class NumericModel:
                                  f"({', '.join(self.parameter_names)}), got {values!r}")
         else:
             vector = self.parameter_vector({**(values or {}), **kw})
-        new = copy.copy(self)
+        new = object.__new__(type(self))          # not copy.copy: that goes through __getstate__, pickling
+        new.__dict__.update(self.__dict__)         # the symbolic model and rebuilding the groups per design
         new._set_params(vector)
         if guess is None:
             from .solve.designs import carry

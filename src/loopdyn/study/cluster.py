@@ -70,7 +70,7 @@ def _client(client) -> tuple:
     return client, False
 
 
-def run_on_dask(client, shipped, job, names, values, chunks, report) -> list:
+def run_on_dask(client, shipped, job, prepared, names, values, chunks, report) -> list:
     """The rows of every chunk ``(start, stop)`` of ``values``, computed on Dask, in order."""
     from distributed import as_completed
     from distributed.scheduler import KilledWorker
@@ -79,8 +79,8 @@ def run_on_dask(client, shipped, job, names, values, chunks, report) -> list:
     rows, suspects = {}, []
 
     def submit(s, e, tag=""):
-        return client.submit(run_chunk, shipped, job, names, values[s:e], key=f"loopdyn-sweep-{token}-{s}-{e}{tag}",
-                             pure=False)
+        return client.submit(run_chunk, shipped, job, prepared, names, values[s:e], pure=False,
+                             key=f"loopdyn-sweep-{token}-{s}-{e}{tag}")
 
     def settle(future, s, e, queue, pending, alone):
         """Take a finished chunk's rows, or split it, or (a single design) quarantine it."""

@@ -44,7 +44,9 @@ def _load(digest, data):
     global loads
     with _LOCK:
         if digest not in _LOADED:
-            _LOADED[digest] = pickle.loads(data)     # loopdyn's own bytes, pickled by Shipped
+            model = pickle.loads(data)              # loopdyn's own bytes, pickled by Shipped
+            model.symbolic                          # opened once here, shared by every design's with_params
+            _LOADED[digest] = model
             loads += 1
             while len(_LOADED) > _KEEP:
                 _LOADED.popitem(last=False)

@@ -1,9 +1,9 @@
 """``sweep(model, designs, task)``: one task run on many designs, a table of the results.
 
-The designs are cut into chunks of consecutive rows; a chunk is the unit of work, the same
-in-process and on Dask (:mod:`loopdyn.study.cluster`), so both give the same numbers to the
-last bit.  Per chunk: the task's parameter-free preparation once (a trajectory's samples), the
-designs' reference assemblies carried from the nominal one in one batch
+The task's parameter-free preparation (a trajectory's samples) is done once, here; the designs
+are cut into chunks of consecutive rows; a chunk is the unit of work, the same in-process and on
+Dask (:mod:`loopdyn.study.cluster`), so both give the same numbers to the last bit.  Per chunk:
+the designs' reference assemblies carried from the nominal one in one batch
 (:func:`~loopdyn.assemble_designs`), then the task per design on a model sharing the nominal
 one's compiled code (:meth:`~loopdyn.NumericModel.with_params`).  A design that
 fails (assembly, a singular configuration, a limit, any exception of the task) is a row with
@@ -54,14 +54,14 @@ def failed_rows(count, status, message) -> list:
     return [_row({}, status, one_line(message)) for _ in range(count)]
 
 
-def run_chunk(shipped: Shipped, job, names, values) -> list:
+def run_chunk(shipped: Shipped, job, prepared, names, values) -> list:
     """Rows ``(metrics, status, message, wall time [s])`` of the designs ``values``
-    (c, len(names)): the task's preparation and the batched assembly once, then the task per
-    design.  The wall time is the design's own plus its share of the chunk's common work."""
+    (c, len(names)): the batched assembly once, then the task per design (``prepared`` what
+    ``job.prepare`` gave).  The wall time is the design's own plus its share of the chunk's
+    common work."""
     t0 = time.perf_counter()
     model = shipped.model()
     try:
-        prepared = job.prepare(model)
         designs, messages = design_models(model, parameter_vectors(model, names, values))
     except Exception as exc:  # noqa: BLE001 - every design of the chunk is a failing row, the sweep goes on
         return failed_rows(len(values), failure_kind(exc), exc)
@@ -125,16 +125,17 @@ def sweep(model, designs, task, client=None, chunk=None, progress=None, **option
     if size < 1:
         raise ModelError(f"sweep: chunk must be at least 1 design, got {chunk!r}")
     chunks = _chunks(len(values), size)
+    prepared = job.prepare(model)
     shipped = Shipped(model)
     report = _reporter(progress, len(values))
     if client is None:
         rows = []
         for s, e in chunks:
-            rows += run_chunk(shipped, job, names, values[s:e])
+            rows += run_chunk(shipped, job, prepared, names, values[s:e])
             report(e - s)
     else:
         from .cluster import run_on_dask
-        rows = run_on_dask(client, shipped, job, names, values, chunks, report)
+        rows = run_on_dask(client, shipped, job, prepared, names, values, chunks, report)
     return _table(model, job, names, values, rows)
 
 
