@@ -98,3 +98,17 @@ def test_sweep_on_a_running_scheduler(tmp_path, capsys):
         assert len(client.scheduler_info()["workers"]) == 1         # the cluster outlives the command
     a, b = read_table(serial), read_table(remote)
     _bits(a, b, [c for c in a.columns if c not in ("status", "message", "wall_time")])
+
+
+def test_sweep_of_the_workspace_task(tmp_path, capsys):
+    table = tmp_path / "ws.csv"
+    assert main(["sweep", "five_bar", "--param", "L2=0.22,0.28", "--task", "workspace", "--grid", "x=-0.3:0.3:21",
+                 "--grid", "y=0:0.5:21", "--out", str(table), "--quiet"]) == 0
+    assert "workspace over x, y" in capsys.readouterr().out
+    frame = read_table(table)
+    model = cached_model(ld.examples.five_bar())[0]
+    for L2, area in zip(frame["L2"], frame["reachable"]):
+        ws = ld.workspace(model.with_params(L2=L2), {"x": (-0.3, 0.3, 21), "y": (0, 0.5, 21)})
+        assert area == ws.measure()
+    assert frame["reachable"][0] < frame["reachable"][1]          # longer distal links reach further
+    assert frame.attrs["units"]["reachable"] == "m^2"
