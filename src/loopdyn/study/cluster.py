@@ -85,8 +85,10 @@ def run_on_dask(client, shipped, job, prepared, names, values, chunks, report) -
     def settle(future, s, e, queue, pending, alone):
         """Take a finished chunk's rows, or split it, or (a single design) quarantine it."""
         exc = future.exception() if future.status != "finished" else None
+        result = future.result() if exc is None else None
+        future.release()
         if exc is None:
-            rows[s] = future.result()
+            rows[s] = result
         elif isinstance(exc, KilledWorker) and e - s > 1:
             mid = (s + e) // 2                             # split: the designs that do not crash get through
             for part in ((s, mid), (mid, e)):
@@ -102,7 +104,6 @@ def run_on_dask(client, shipped, job, prepared, names, values, chunks, report) -
             why = (f"the design killed the worker process that ran it alone, every time it was tried ({exc})"
                    if kind == CRASHED else exc)
             rows[s] = failed_rows(e - s, kind, why)
-        future.release()
         report(e - s)
 
     try:
