@@ -27,6 +27,7 @@ FLAGS = ["-O2", "-std=c99", "-fPIC", "-shared", "-Werror=implicit-function-decla
 CODES = {0: "ok", 1: "failed", 2: "condition", 3: "full", 4: "singular", 5: "newton", 6: "pause", 7: "budget",
          8: "memory"}
 _D = ctypes.POINTER(ctypes.c_double)
+builds = loads = 0              # libraries compiled and loaded by this process (read by tests and benchmarks)
 
 
 class BuildError(LoopdynError, RuntimeError):
@@ -42,7 +43,7 @@ def native(model):
     and shared by every :meth:`~loopdyn.NumericModel.with_params` copy; None without a compiler,
     without a C form of the model, or with ``LOOPDYN_NATIVE=0``."""
     if model._native is None:
-        slot = model._library
+        slot = model._shared
         with _BUILDING:                  # one build per model, whichever thread asks first
             if slot.library is None:
                 _load(model, slot)
@@ -51,17 +52,6 @@ def native(model):
 
 
 _BUILDING = threading.Lock()
-
-
-class Slot:
-    """The one library of a generated source, shared by the models that evaluate it with their
-    own parameters (None: not loaded yet, False: there is none)."""
-
-    def __init__(self):
-        self.library = None
-
-    def __getstate__(self):              # a loaded library is rebuilt (or found on disk) after pickling
-        return {"library": None}
 
 
 def _load(model, slot):
@@ -74,6 +64,8 @@ def _load(model, slot):
             except OSError:              # an unwritable cache folder: a build for this process only
                 path = build(model.c_source, Path(tempfile.mkdtemp(prefix="loopdyn-native-")))
             lib = Library(model, path)
+            global loads
+            loads += 1
     finally:
         slot.library = lib or False
 
@@ -90,6 +82,8 @@ def build(source: str, folder: Path | None = None) -> Path:
     with tempfile.TemporaryDirectory(dir=folder) as tmp:
         src, out = Path(tmp) / "model.c", Path(tmp) / "model.so"
         src.write_text(source)
+        global builds
+        builds += 1
         run = subprocess.run([cc, *FLAGS, "-o", str(out), str(src), "-lm"], capture_output=True, text=True)
         if run.returncode:
             raise BuildError(f"{cc} failed on the generated source:\n{run.stderr[-2000:]}")
