@@ -53,37 +53,26 @@ def crash_at_021(model):
     return {"theta1": float(ld.assemble(model)[2])}
 
 
-def count_library_loads():
-    """Wrap this process's ``native.library.build`` (the C library's build or load) to count calls."""
+def library_counts():
+    """C libraries (compiled, loaded) by this process."""
     from loopdyn.native import library
-    original = library.build
-
-    def build(*args, **kw):
-        build.calls += 1
-        return original(*args, **kw)
-    build.calls = 0
-    library.build = build
-
-
-def library_loads():
-    from loopdyn.native import library
-    return library.build.calls
+    return library.builds, library.loads
 
 
 def test_local_cluster_equals_serial_bit_for_bit_and_loads_the_model_once(five_bar):
     designs = ld.grid({"L1": (0.19, 0.22, 3), "mP": [0.1, 0.3]})
     serial = ld.sweep(five_bar, designs, "inverse_dynamics", samples=201, chunk=2)
     with local_cluster(2) as client:
-        client.run(count_library_loads)
         shown = []
         on_dask = ld.sweep(five_bar, designs, "inverse_dynamics", samples=201, chunk=2, client=client,
                            progress=shown.append)
-        loads, libraries = client.run(shipped.load_count), client.run(library_loads)
+        loads, libraries = client.run(shipped.load_count), client.run(library_counts)
     _same(serial, on_dask)
     assert list(on_dask["status"]) == ["ok"] * 6
     assert shown[-1] == "sweep: 6/6 designs (3 chunks)" and len(shown) == 3
     assert sorted(loads.values()) in ([1, 1], [0, 1])          # once per worker, not per chunk
-    assert libraries == loads                                   # one C library per worker, every design on it
+    # the serial run built the C library into the shared cache; each worker loaded it once for all designs
+    assert {w: c[1] for w, c in libraries.items()} == loads and all(c[0] == 0 for c in libraries.values())
 
 
 def test_a_worker_killed_mid_sweep_costs_no_design(five_bar):
