@@ -138,3 +138,16 @@ def test_closeness_on_every_kth_sample_is_the_minimum_over_those_samples(five_ba
     assert strided["tau1_peak"][0] == full["tau1_peak"][0]
     off = ld.sweep(five_bar, {"L1": [0.2]}, "inverse_dynamics", samples=201, closeness=False)
     assert "type2_min" not in off.columns
+
+
+def test_import_needs_neither_pandas_nor_dask_and_dask_is_asked_for_by_name():
+    import subprocess
+    import sys
+    code = ("import sys\nsys.modules['distributed'] = None\nimport loopdyn as ld\n"
+            "print('pandas' in sys.modules, 'dask' in sys.modules)\n"
+            "m = ld.compile(ld.derive(ld.examples.pendulum()))\n"
+            "try:\n    ld.sweep(m, {'g': [9.81]}, lambda model: {}, client='local')\n"
+            "except ld.ModelError as exc:\n    print(exc)\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.splitlines()
+    assert out[0] == "False False"
+    assert out[1] == "sweeps on Dask need dask.distributed: pip install 'loopdyn[distributed]'"

@@ -23,7 +23,8 @@ from ..errors import ModelError
 from .sweep import CRASHED, failed_rows, failure_kind, one_line, run_chunk
 
 
-def _distributed():
+def require():
+    """The ``distributed`` module, or :class:`ModelError` saying how to install it."""
     try:
         import distributed
     except ImportError:
@@ -35,7 +36,7 @@ def local_cluster(workers=None):
     """A ``Client`` on a new ``LocalCluster`` of ``workers`` processes (default one per core),
     one thread each, its HTTP server on a free port (the scheduler always starts one; 8787 may be
     taken); :func:`disconnect` (or ``with``) closes both."""
-    distributed = _distributed()
+    distributed = require()
     cluster = distributed.LocalCluster(n_workers=int(workers or os.cpu_count() or 1), threads_per_worker=1,
                                        processes=True, dashboard_address=":0", silence_logs=logging.ERROR)
     return distributed.Client(cluster)
@@ -48,7 +49,7 @@ def connect(address=None, workers=None) -> tuple:
         client = local_cluster(workers)
         return client, f"on a Dask LocalCluster of {len(client.scheduler_info()['workers'])} worker processes"
     try:
-        return _distributed().Client(address, timeout=30), f"on the Dask scheduler at {address}"
+        return require().Client(address, timeout=30), f"on the Dask scheduler at {address}"
     except (OSError, TimeoutError, ValueError) as exc:
         raise ModelError(f"no Dask scheduler at {address!r} ({one_line(exc)})") from None
 
@@ -66,13 +67,13 @@ def _client(client) -> tuple:
     owned: closed after the sweep); anything else is a ``distributed.Client`` of the caller's."""
     if client == "local" or isinstance(client, str):
         return connect(None if client == "local" else client)[0], True
-    _distributed()
+    require()
     return client, False
 
 
 def run_on_dask(client, shipped, job, prepared, names, values, chunks, report) -> list:
     """The rows of every chunk ``(start, stop)`` of ``values``, computed on Dask, in order."""
-    from distributed import as_completed
+    as_completed = require().as_completed
     from distributed.scheduler import KilledWorker
     client, owned = _client(client)
     token = uuid.uuid4().hex[:12]

@@ -125,6 +125,9 @@ def sweep(model, designs, task, client=None, chunk=None, progress=None, **option
     if size < 1:
         raise ModelError(f"sweep: chunk must be at least 1 design, got {chunk!r}")
     chunks = _chunks(len(values), size)
+    if client is not None:
+        from .cluster import require
+        require()                                      # before any work
     prepared = job.prepare(model)
     shipped = Shipped(model)
     report = _reporter(progress, len(values))
