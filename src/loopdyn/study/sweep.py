@@ -113,7 +113,9 @@ def sweep(model, designs, task, client=None, chunk=None, progress=None, **option
     (e.g. ``trajectory='circle'``), a task object (:func:`loopdyn.study.tasks.task`) or a
     function ``f(model) -> {metric: value}``.
     client: None (serial, in this process), ``'local'`` (a Dask ``LocalCluster`` of one worker
-    process per core, closed after), a scheduler address, or a ``distributed.Client``.
+    process per core, closed after), a scheduler address, or a ``distributed.Client``.  The
+    workers are spawned processes: a script that starts a local cluster needs the usual
+    ``if __name__ == "__main__":`` guard.
     chunk: designs per chunk (default :func:`default_chunk`); the table does not depend on the
     scheduler, only on the chunks.
     progress: a callable receiving a line per completed chunk, or True for stderr.
