@@ -151,3 +151,14 @@ def test_import_needs_neither_pandas_nor_dask_and_dask_is_asked_for_by_name():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.splitlines()
     assert out[0] == "False False"
     assert out[1] == "sweeps on Dask need dask.distributed: pip install 'loopdyn[distributed]'"
+
+
+def test_a_design_leaving_a_joint_limit_is_a_limit_row():
+    # the rigid slider-crank's piston q1 reaches a2 + a3 (0.4 m nominal); a limit of 0.42 m on it
+    from dataclasses import replace
+    mech = ld.examples.slider_crank(rigid=True)
+    mech.coordinates[0] = replace(mech.coordinates[0], limits=(0.0, 0.42))
+    model = ld.compile(ld.derive(mech))
+    df = ld.sweep(model, {"a2": [0.1, 0.11, 0.13]}, "inverse_dynamics", samples=201)
+    assert list(df["status"]) == ["ok", "ok", "limit"]
+    assert "coordinate 'q1'" in df["message"][2] and "leaves its limits" in df["message"][2]
