@@ -16,12 +16,14 @@ from pathlib import Path
 
 import numpy as np
 
+from . import __version__
 from .errors import LoopdynError, ModelError, UnderactuatedError
 
 _BAD_INPUT = 2
 _RUN_FAILED = 1
 MAX_NFEV = 200_000          # simulate's budget of evaluations: an exploding run gives up in about a minute
 MAX_SAMPLES = 1_000_000     # output samples of one run: ~0.3 GB of q, u, u̇ for n = 11, a CSV of ~0.5 GB
+MODEL_FORMAT = Path(__file__).resolve().parent / "model-format.md"    # installed with the package
 
 
 class BadInput(ModelError):
@@ -244,19 +246,36 @@ def cmd_equations(args) -> int:
     sym = model.symbolic
     what = _names(args.only, ["f", "J", "w", "bias", "M", "h", "Q", "B"], "--only") or ["f", "J", "M", "h", "Q", "B"]
     ind = _independent_for_B(args, model) if "B" in what else None
-    show = (lambda e: sp.latex(e)) if args.latex else (lambda e: sp.pretty(e, use_unicode=True, wrap_line=False)
-                                                    if args.pretty else sp.sstr(e))
+    show = (lambda e: sp.pretty(e, use_unicode=True, wrap_line=False)) if args.pretty else sp.sstr
     mats = {key: sym.B(ind, progress=console.say) if key == "B" else getattr(sym, key) for key in what}
+    if args.latex or args.standalone:
+        print(_latex_equations(sym, mats, ind, args.standalone))
+        return 0
     print(f"coordinates q = ({', '.join(sym.coordinate_names)}), speeds u = q̇ unless redefined")
     for key, mat in mats.items():
         label = f"B (independent {', '.join(ind)}), eq. (12)" if key == "B" else key
         print(f"\n{label} {tuple(mat.shape)}:")
-        if args.latex:
-            print(show(mat))
-        else:
-            for i in range(mat.shape[0]):
-                print("  [" + ", ".join(show(e) for e in mat.row(i)) + "]")
+        for i in range(mat.shape[0]):
+            print("  [" + ", ".join(show(e) for e in mat.row(i)) + "]")
     return 0
+
+
+LATEX_LABELS = {"f": "f(q)", "J": "J", "w": "w", "bias": r"\dot{J} u + \dot{w}", "M": "M", "h": "h", "Q": "Q", "B": "B"}
+
+
+def _latex_equations(sym, mats, ind, standalone) -> str:
+    """The matrices as LaTeX display equations (names upright, sin² + cos² folded), or, with
+    ``standalone``, a whole document that compiles."""
+    from .derive.latex import document, equations, latex
+    blocks = [(LATEX_LABELS[key], latex(mat)) for key, mat in mats.items()]
+    body = equations(blocks, fit=standalone)
+    if not standalone:
+        return body
+    speeds = ", ".join(latex(u) for u in sym.speeds)
+    intro = (rf"Coordinates $q = ({', '.join(latex(q) for q in sym.coordinates)})$, speeds $u = ({speeds})$"
+             + (rf"; $B$ for the independent speeds of ${', '.join(latex(sym.coordinates[i]) for i in sym.index(ind))}$"
+                if ind else "") + ".\n")
+    return document(intro + body, title=f"{sym.name}: equations of motion")
 
 
 def _independent_for_B(args, model) -> list:
@@ -524,14 +543,39 @@ def _plot_sweep(args, out) -> int:
 def cmd_animate(args) -> int:
     from .plot import animate, check_animation, configurations, read_results
     console = _Console(args.quiet)
-    out = _writable(check_animation(args.out, args.fps, args.every), "--out")
+    if not (args.out or args.html):
+        raise BadInput("give --out (a .gif or .mp4) or --html (an interactive page), or both")
+    every = 1 if args.every is None else args.every          # checked here; None passed on: real time
+    out = _writable(check_animation(args.out, args.fps, every), "--out") if args.out else None
+    page = _writable(_html_path(args.html), "--html") if args.html else None
     read_results(args.results)
     mech, model = _model(args, console)
     t, q = configurations(model, args.results)
-    frames = console.run("animation", animate, model, t, q, out, fps=args.fps, every=args.every)
-    print(f"animate: {frames} frames of {mech.name} ({len(model.segments)} segments) -> {out}")
+    if page is not None:
+        _animate_html(console, model, t, q, page, every)
+    if out is not None:
+        frames = console.run("animation", animate, model, t, q, out, fps=args.fps, every=args.every,
+                             progress=console.say)
+        print(f"animate: {frames} frames of {mech.name} ({len(model.segments)} segments) at {args.fps} "
+              f"frames/s over {t[-1] - t[0]:g} s -> {out} ({_size(out)})")
     print(f"  stages: {console.timings()}")
     return 0
+
+
+def _html_path(text) -> Path:
+    from .interactive import check_html
+    return check_html(text)
+
+
+def _animate_html(console, model, t, q, page, every) -> None:
+    from .interactive import write_html
+    frames = console.run("interactive page", write_html, model, t, q, page, every=every)
+    print(f"animate: {frames} frames of {model.name} ({len(model.segments)} segments) -> {page} "
+          f"({_size(page)}; open it in a browser)")
+
+
+def _size(path) -> str:
+    return f"{Path(path).stat().st_size / 1e6:.1f} MB"
 
 
 def _design_axes(items, mech) -> dict:
@@ -793,8 +837,9 @@ def build_parser() -> argparse.ArgumentParser:
                     "redundant coordinates, loop closures and Kane's method.",
         epilog="a session:\n  loopdyn examples\n  loopdyn info rss_ppap\n"
                "  loopdyn inverse-dynamics rss_ppap --plot tau.png\n\n"
-               "MODEL is a model file (see docs/model-format.md) or a built-in example name.\n"
+               f"MODEL is a model file (its format: {MODEL_FORMAT}) or a built-in example name.\n"
                "exit codes: 0 success, 2 bad input, 1 the run itself failed")
+    p.add_argument("--version", action="version", version=f"loopdyn {__version__}")
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
     _sub(sub, "examples", cmd_examples, "list the built-in examples", "loopdyn examples", model=False)
     _sub(sub, "info", cmd_info, "coordinates, constraints, dof of the system and the end-effector",
@@ -803,7 +848,10 @@ def build_parser() -> argparse.ArgumentParser:
              "loopdyn equations slider_crank --only J,B --independent q1,q2 --latex")
     e.add_argument("--only", help="comma-separated subset of f,J,w,bias,M,h,Q,B")
     e.add_argument("--independent", help="independent coordinates for B (default: actuators if independent)")
-    e.add_argument("--latex", action="store_true", help="LaTeX instead of text")
+    e.add_argument("--latex", action="store_true", help="LaTeX display equations instead of text (names upright, "
+                                                        "one bmatrix per matrix, sin² + cos² folded)")
+    e.add_argument("--standalone", action="store_true", help="with or without --latex: a whole LaTeX document that "
+                                                             "compiles (pdflatex)")
     e.add_argument("--pretty", action="store_true", help="2-D text")
     i = _sub(sub, "ik", cmd_ik, "inverse kinematics along a trajectory -> CSV of q and u",
              "loopdyn ik rss_ppap --trajectory reference --out ik.csv")
@@ -842,12 +890,15 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument("--y", help="a sweep's second parameter: a heatmap")
     pl.add_argument("--z", help="the sweep's metric drawn (failed designs blank)")
     pl.add_argument("--out", required=True, help="PNG, SVG or PDF")
-    a = _sub(sub, "animate", cmd_animate, "stick-figure animation of a result to GIF or MP4",
-             "loopdyn animate slider_crank run.csv --out run.gif")
+    a = _sub(sub, "animate", cmd_animate, "stick-figure animation of a result to GIF or MP4, or an interactive 3-D page",
+             "loopdyn animate slider_crank run.csv --out run.gif --html run.html")
     a.add_argument("results", help="a CSV with the model's coordinates")
-    a.add_argument("--out", required=True, help=".gif or .mp4 (MP4 needs ffmpeg)")
-    a.add_argument("--fps", type=int, default=20, help="frames per second, at least 1 (default: %(default)s)")
-    a.add_argument("--every", type=int, default=1, help="use every N-th sample (default: %(default)s)")
+    a.add_argument("--out", help=".gif or .mp4 (MP4 needs ffmpeg)")
+    a.add_argument("--html", help="an interactive 3-D page (.html, self-contained; needs loopdyn[html]): rotate, "
+                                  "zoom, play/pause, a time slider, one frame per sample")
+    a.add_argument("--fps", type=int, default=20, help="GIF/MP4 frames per second, at least 1 (default: %(default)s)")
+    a.add_argument("--every", type=int, help="use every N-th sample (default: the page every sample; the GIF/MP4 "
+                                             "the stride that plays in real time at --fps)")
     w = _sub(sub, "workspace", cmd_workspace, "reachable workspace on the reference branch, its singularity "
              "closeness and dexterity over a grid",
              "loopdyn workspace five_bar --grid x=-0.3:0.3:201 --grid y=0:0.5:201 --out ws.png")

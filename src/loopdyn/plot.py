@@ -1,18 +1,24 @@
 """Figures of results: time histories (paper Figs. 6-7), paths in 3-D (Fig. 5), sweeps.
 
 Every function returns the matplotlib ``Figure`` and, given ``path``, saves it (the format
-follows the suffix: .png, .svg, .pdf).  A headless backend is used; nothing opens a window.
+follows the suffix: .png, .svg, .pdf).  A headless backend is used, so nothing opens a window,
+except in a notebook's kernel, whose own (inline) backend shows the figures in the notebook.
 """
 from __future__ import annotations
 
+import re
 from pathlib import Path
+
+import sys
 
 import matplotlib
 
-matplotlib.use("Agg")
+if "ipykernel" not in sys.modules:
+    matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from .derive.latex import GREEK  # noqa: E402
 from .errors import ModelError  # noqa: E402
 
 ANIMATION_SUFFIXES = (".gif", ".mp4")
@@ -31,33 +37,73 @@ def _finish(fig, path):
     return fig
 
 
-def plot_series(t, series: dict, ylabel: str, title: str = "", path=None):
-    """Lines ``series[name]`` (N,) against ``t`` (N,) [s] on one axis."""
-    fig, ax = plt.subplots(figsize=(6.4, 3.6))
-    for name, y in series.items():
-        ax.plot(t, y, label=name, lw=1.6)
+_SUBSCRIPT = str.maketrans("0123456789", "₀₁₂₃₄₅₆₇₈₉")
+
+
+def label(name: str) -> str:
+    """A column name as a figure shows it: Greek words as letters, trailing digits as
+    subscripts (``tau1`` -> ``τ₁``, ``u_theta2`` -> ``u_θ₂``, ``zL1`` -> ``zL₁``)."""
+    def one(part):
+        m = re.fullmatch(r"([A-Za-z]*?)(\d*)", part)
+        if m is None:
+            return part
+        word, digits = m.groups()
+        return GREEK.get(word, word) + digits.translate(_SUBSCRIPT)
+    return "_".join(one(p) for p in name.split("_"))
+
+
+def plot_units(t, series: dict, units: dict, title: str = "", path=None):
+    """Lines ``series[name]`` (N,) against ``t`` (N,) [s], one y axis per unit (``units[name]``,
+    '' for none): the first unit on the left, the second on a twin axis on the right, more
+    further right.  Each line starts at a dot and ends at a square of its colour."""
+    groups = {}
+    for name in series:
+        groups.setdefault(units.get(name, ""), []).append(name)
+    fig, ax = plt.subplots(figsize=(6.4 + 0.8 * max(0, len(groups) - 2), 3.6))
+    axes = [ax] + [ax.twinx() for _ in range(len(groups) - 1)]
+    for k, extra in enumerate(axes[2:], start=1):
+        extra.spines["right"].set_position(("axes", 1 + 0.18 * k))
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    handles = []
+    for a, (unit, names) in zip(axes, groups.items()):
+        lines = [a.plot(t, series[name], color=colours[(len(handles) + k) % len(colours)], lw=1.6,
+                        label=label(name), marker="o", ms=5, markevery=[0])[0] for k, name in enumerate(names)]
+        for name, line in zip(names, lines):        # after the lines: ax.lines[:len(names)] are the data
+            a.plot(t[-1:], series[name][-1:], color=line.get_color(), marker="s", ms=5, ls="none")
+        handles += lines
+        a.set_ylabel(", ".join(label(n) for n in names) + (f" [{unit}]" if unit else ""))
     ax.set_xlabel("t [s]")
-    ax.set_ylabel(ylabel)
     if title:
         ax.set_title(title)
     ax.grid(True, alpha=0.3)
-    ax.legend()
+    ax.legend(handles=handles, loc="best", title="● start  ■ end", title_fontsize=8)
     return _finish(fig, path)
 
 
+def _units_of(result, names, unit, attr, all_names):
+    """{name: unit}: ``unit`` for all when given, else the result's own units (``attr``) if it has them."""
+    if unit:
+        return {n: unit for n in names}
+    own = dict(zip(all_names, getattr(result, attr, None) or ()))
+    return {n: own.get(n, "") for n in names}
+
+
 def plot_inputs(result, names=None, unit: str = "", path=None, title: str = ""):
-    """Inputs ``result.tau`` against time; ``names`` chooses which (default all), ``unit`` labels the axis."""
+    """Inputs ``result.tau`` against time; ``names`` chooses which (default all).  Each input's
+    axis is labelled by its unit, ``unit`` when given or the result's ``input_units``: inputs of
+    different units (N m and N) get their own axes."""
     names = list(names or result.input_names)
     cols = [result.input_names.index(n) for n in names]
-    return plot_series(result.t, {n: result.tau[:, c] for n, c in zip(names, cols)},
-                       f"input [{unit}]" if unit else "input", title, path)
+    units = _units_of(result, names, unit, "input_units", result.input_names)
+    return plot_units(result.t, {n: result.tau[:, c] for n, c in zip(names, cols)}, units, title, path)
 
 
 def plot_coordinates(result, names=None, path=None, title: str = ""):
-    """Coordinates ``result.q`` against time."""
+    """Coordinates ``result.q`` against time, an axis per unit (the result's ``coordinate_units``)."""
     names = list(names or result.coordinate_names)
     cols = [result.coordinate_names.index(n) for n in names]
-    return plot_series(result.t, {n: result.q[:, c] for n, c in zip(names, cols)}, "coordinate", title, path)
+    units = _units_of(result, names, "", "coordinate_units", result.coordinate_names)
+    return plot_units(result.t, {n: result.q[:, c] for n, c in zip(names, cols)}, units, title, path)
 
 
 def plot_path(result, names=("q1", "q2", "q3"), path=None, title: str = "end-effector path"):
@@ -95,36 +141,34 @@ def stick_figure(model, q, t=0.0) -> np.ndarray:
     return np.stack([P[..., a, :], P[..., b, :]], axis=-2)
 
 
-def animate(model, t, q, path, fps: int = 20, every: int = 1) -> int:
+def real_time_every(t, fps: int) -> int:
+    """The sample stride ``every`` that plays samples at times ``t`` (N,) [s] in real time at
+    ``fps`` frames per second (at least 1: samples coarser than a frame are each shown once)."""
+    dt = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
+    return max(1, int(round(1.0 / (fps * dt)))) if dt > 0 else 1
+
+
+def animate(model, t, q, path, fps: int = 20, every: int | None = None, progress=None) -> int:
     """Stick-figure animation of ``q`` (N, n) at times ``t`` (N,) to GIF (Pillow) or MP4 (ffmpeg).
 
-    Planar motions are drawn in their plane, spatial ones in 3-D.  Returns the frame count.
+    ``every``: use every N-th sample; default (None) the stride that plays in real time at
+    ``fps`` (:func:`real_time_every`).  Planar motions are drawn in their plane, spatial ones in
+    3-D, both with equal scales on every axis.  ``progress`` (a callable taking a line) hears of
+    every tenth of the frames.  Returns the frame count.
     """
     from matplotlib import animation
 
+    every = real_time_every(t, fps) if every is None else every
     path = check_animation(path, fps, every)
     seg = stick_figure(model, q[::every], t[::every])
     times = np.asarray(t)[::every]
-    pts = seg.reshape(-1, 3)
-    planar = np.ptp(pts[:, 2]) < 1e-9 * max(1.0, np.ptp(pts))
-    lo, hi = pts.min(axis=0), pts.max(axis=0)
-    pad = 0.05 * max(np.ptp(pts, axis=0).max(), 1e-3)
-    fig = plt.figure(figsize=(5.6, 5.0))
-    ax = fig.add_subplot() if planar else fig.add_subplot(projection="3d")
+    fig, ax, planar = _stick_axes(seg.reshape(-1, 3))
     style = dict(color="tab:blue", marker="o", lw=2, ms=3, mfc="k", mec="k")
     lines = [ax.plot([], [], **style)[0] if planar else ax.plot([], [], [], **style)[0]
              for _ in range(seg.shape[1])]
-    ax.set_xlim(lo[0] - pad, hi[0] + pad)
-    ax.set_ylim(lo[1] - pad, hi[1] + pad)
-    if planar:
-        ax.set_aspect("equal")
-    else:
-        ax.set_zlim(lo[2] - pad, hi[2] + pad)
-        ax.set_box_aspect(hi - lo + 2 * pad)
-        ax.set_zlabel("z0 [m]")
-    ax.set_xlabel("x0 [m]")
-    ax.set_ylabel("y0 [m]")
     label = ax.set_title("")
+    say = progress or (lambda msg: None)
+    tenth = max(1, len(seg) // 10)
 
     def draw(k):
         for line, s in zip(lines, seg[k]):
@@ -132,9 +176,11 @@ def animate(model, t, q, path, fps: int = 20, every: int = 1) -> int:
             if not planar:
                 line.set_3d_properties(s[:, 2])
         label.set_text(f"{model.name}   t = {times[k]:.3f} s")
+        if (k + 1) % tenth == 0 or k + 1 == len(seg):
+            say(f"animation: frame {k + 1}/{len(seg)}")
         return lines
 
-    anim = animation.FuncAnimation(fig, draw, frames=len(seg), blit=False)
+    anim = animation.FuncAnimation(fig, draw, frames=len(seg), blit=False, repeat=False)
     if path.suffix.lower() == ".mp4":
         writer = animation.FFMpegWriter(fps=fps)
     else:
@@ -142,6 +188,33 @@ def animate(model, t, q, path, fps: int = 20, every: int = 1) -> int:
     anim.save(path, writer=writer)
     plt.close(fig)
     return len(seg)
+
+
+def is_planar(pts) -> bool:
+    """Whether points ``pts`` (P, 3) [m] lie in a plane z = constant (drawn then in that plane)."""
+    return bool(np.ptp(pts[:, 2]) < 1e-9 * max(1.0, np.ptp(pts)))
+
+
+def _stick_axes(pts):
+    """Figure and axes for the points ``pts`` (P, 3) [m] of a whole motion, equal scales on every
+    axis: planar motions (z constant) on 2-D axes, the others on 3-D axes."""
+    planar = is_planar(pts)
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    pad = 0.05 * max(np.ptp(pts, axis=0).max(), 1e-3)
+    lo, hi = lo - pad, hi + pad
+    fig = plt.figure(figsize=(5.6, 5.0))
+    ax = fig.add_subplot() if planar else fig.add_subplot(projection="3d")
+    ax.set_xlim(lo[0], hi[0])
+    ax.set_ylim(lo[1], hi[1])
+    if planar:
+        ax.set_aspect("equal")
+    else:
+        ax.set_zlim(lo[2], hi[2])
+        ax.set_box_aspect(hi - lo)                   # box sides in proportion to the spans: equal scales
+        ax.set_zlabel("z0 [m]")
+    ax.set_xlabel("x0 [m]")
+    ax.set_ylabel("y0 [m]")
+    return fig, ax, planar
 
 
 def check_animation(path, fps: int = 20, every: int = 1) -> Path:
@@ -198,8 +271,7 @@ def plot_csv(path, inputs=None, coordinates=None, path3d=None, title=""):
     chosen = _columns(inputs or coordinates, names, "--inputs/--coordinates")
     if not chosen:
         chosen = [n for n in names if n.startswith("tau")] or [n for n in names[1:] if not n.startswith("u_")]
-    unit = units[col[chosen[0]]]
-    return plot_series(t, {n: table[:, col[n]] for n in chosen}, f"[{unit}]" if unit else "", title)
+    return plot_units(t, {n: table[:, col[n]] for n in chosen}, {n: units[col[n]] for n in chosen}, title)
 
 
 def configurations(model, path, tol: float = CONSTRAINT_TOL):

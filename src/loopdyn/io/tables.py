@@ -1,10 +1,13 @@
-"""Tables of designs to files: a sweep's ``DataFrame`` as CSV with a names row and an SI units
-row (as :mod:`loopdyn.io.results`), numbers written to the last bit (``repr``), and back."""
+"""Tables of designs to files: a sweep's ``DataFrame`` as CSV, one header row of names with their
+SI units (``tau1_peak [N m]``, as :mod:`loopdyn.io.results`; ``pandas.read_csv`` reads it as it
+is), numbers written to the last bit (``repr``), and back."""
 from __future__ import annotations
 
 import csv
 import math
 from pathlib import Path
+
+from .results import header, split_header
 
 
 def _text(value) -> str:
@@ -20,8 +23,7 @@ def write_table(path, frame) -> Path:
     columns = [frame[c].tolist() for c in frame.columns]
     with path.open("w", newline="") as fh:
         w = csv.writer(fh)
-        w.writerow([str(c) for c in frame.columns])
-        w.writerow([units.get(c, "") for c in frame.columns])
+        w.writerow([header(str(c), units.get(c, "")) for c in frame.columns])
         for row in zip(*columns):
             w.writerow([_text(v) for v in row])
     return path
@@ -37,14 +39,14 @@ def _column(values):
 
 def read_table(path):
     """The ``DataFrame`` of a CSV written by :func:`write_table` (``attrs['units']`` restored);
-    ``ValueError`` when the file has no names and units rows."""
+    ``ValueError`` when the file has no header row or rows of unequal length."""
     import pandas as pd
     with Path(path).open(newline="") as fh:
         rows = list(csv.reader(fh))
-    if len(rows) < 2 or len(rows[1]) != len(rows[0]) or any(len(r) != len(rows[0]) for r in rows[2:]):
-        raise ValueError("expected a names row, a units row and rows of equal length")
-    names, units = rows[0], rows[1]
-    frame = pd.DataFrame({n: _column([r[j] for r in rows[2:]]) for j, n in enumerate(names)})
+    if not rows or any(len(r) != len(rows[0]) for r in rows[1:]):
+        raise ValueError("expected a header row and rows of equal length")
+    names, units = (list(x) for x in zip(*map(split_header, rows[0])))
+    frame = pd.DataFrame({n: _column([r[j] for r in rows[1:]]) for j, n in enumerate(names)})
     if "message" in frame:
         frame["message"] = [str(v) if isinstance(v, str) else "" for v in frame["message"]]
     frame.attrs["units"] = dict(zip(names, units))
