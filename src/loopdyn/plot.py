@@ -366,7 +366,7 @@ def plot_workspace_3d(ws, field: str = "type2", path=None, title: str = ""):
 
 def _label(name, units) -> str:
     unit = units.get(name, "")
-    return f"{name} [{unit}]" if unit and unit != "1" else name
+    return f"{label(name)} [{unit}]" if unit and unit != "1" else label(name)
 
 
 def plot_sweep(table, x: str, z: str, y: str | None = None, path=None, title: str = ""):
@@ -402,7 +402,7 @@ def plot_sweep(table, x: str, z: str, y: str | None = None, path=None, title: st
         fig.colorbar(shown, ax=ax, label=_label(z, units))
         ax.set_ylabel(_label(y, units))
     ax.set_xlabel(_label(x, units))
-    ax.set_title(title or (f"{z} over {x}" + (f" and {y}" if y else "")))
+    ax.set_title(title or (f"{label(z)} over {label(x)}" + (f" and {label(y)}" if y else "")))
     return _finish(fig, path)
 
 

@@ -120,7 +120,7 @@ class InverseDynamics:
         out = {}
         for name, unit in zip(model.input_names, model.input_units):
             out.update({f"{name}_peak": unit, f"{name}_rms": unit, f"{name}_power_peak": "W"})
-        return out | {"type1_min": "1", "type2_min": "1"}
+        return out | {"type1_min": "", "type2_min": ""}                  # dimensionless
 
 
 @dataclass(frozen=True)
@@ -152,7 +152,7 @@ class Workspace:
     def units(self, model):
         units = [model.coordinate_units[model.index([a])[0]] or "1" for a in self.axes]
         unit = " ".join(units) if len(set(units)) > 1 else f"{units[0]}^{len(units)}"
-        return {"reachable": unit, "free": unit, "gci": "1", "points": "1"}
+        return {"reachable": unit, "free": unit, "gci": "", "points": ""}
 
 
 @dataclass(frozen=True)
