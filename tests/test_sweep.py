@@ -162,3 +162,13 @@ def test_a_design_leaving_a_joint_limit_is_a_limit_row():
     df = ld.sweep(model, {"a2": [0.1, 0.11, 0.13]}, "inverse_dynamics", samples=201)
     assert list(df["status"]) == ["ok", "ok", "limit"]
     assert "coordinate 'q1'" in df["message"][2] and "leaves its limits" in df["message"][2]
+
+
+def test_progress_lines_follow_the_chunks_at_most_twenty(five_bar):
+    shown = []
+    ld.sweep(five_bar, {"L1": np.linspace(0.2, 0.21, 50)}, lambda model: {}, chunk=1, progress=shown.append)
+    assert len(shown) == 20 and shown[0] == "sweep: 3/50 designs (3 chunks)"
+    assert shown[-1] == "sweep: 50/50 designs (50 chunks)"
+    few = []
+    ld.sweep(five_bar, {"L1": [0.2, 0.21, 0.22]}, lambda model: {}, chunk=1, progress=few.append)
+    assert few == [f"sweep: {k}/3 designs ({k} chunks)" for k in (1, 2, 3)]

@@ -85,16 +85,21 @@ def _chunks(count, size) -> list:
     return [(s, min(s + size, count)) for s in range(0, count, size)]
 
 
+PROGRESS_STEPS = 20          # at most this many progress lines per sweep (one per 5 % of the designs)
+
+
 def _reporter(progress, total):
-    """``progress(message)`` after each completed chunk; True writes the lines to stderr."""
+    """``progress(message)`` after a completed chunk that takes the count of designs done past the
+    next 1/PROGRESS_STEPS of ``total``; True writes the lines to stderr."""
     if progress is True:
         progress = lambda msg: print(f"  … {msg}", file=sys.stderr, flush=True)   # noqa: E731
-    done = [0, 0]
+    done = [0, 0, 0]               # chunks, designs, lines
 
     def report(rows: int):
         done[0] += 1
         done[1] += rows
-        if progress:
+        if progress and done[1] * PROGRESS_STEPS >= (done[2] + 1) * total:
+            done[2] = done[1] * PROGRESS_STEPS // total
             progress(f"sweep: {done[1]}/{total} designs ({done[0]} chunks)")
     return report
 
