@@ -161,7 +161,8 @@ def _table(model, job, names, values, rows):
     data["wall_time"] = np.array([r[3] for r in rows], dtype=float)
     frame = pd.DataFrame(data)
     units = _parameter_units(model)
-    frame.attrs["units"] = ({n: units.get(n, "") for n in names} | {k: job.units(model).get(k, "") for k in metric_names}
+    metric_units = job.units(model)
+    frame.attrs["units"] = ({n: units.get(n, "") for n in names} | {k: metric_units.get(k, "") for k in metric_names}
                             | {"status": "", "message": "", "wall_time": "s"})
     return frame
 

@@ -4,9 +4,10 @@ A task has three steps: ``check(model)`` on the nominal model before any work (a
 name is a :class:`ModelError` then, not a row per design), ``prepare(model)`` once per sweep on
 the nominal model (what does not depend on the parameters: a trajectory's samples; the result
 travels to the workers with the chunks, so it must pickle) and ``evaluate(model, prepared) ->
-{metric: value}`` per design, vectorised over that design's samples.  ``evaluate`` may return ``status`` and ``message`` keys (a simulation that stopped);
-an exception it raises becomes the design's failing row.  ``units(model)`` gives the metrics'
-SI units.  Any function ``f(model) -> dict`` is a task too.
+{metric: value}`` per design, vectorised over that design's samples.  ``evaluate`` may return
+``status`` and ``message`` keys (a simulation that stopped); an exception it raises becomes the
+design's failing row.  ``units(model)`` gives the metrics' SI units.  Any function
+``f(model) -> dict`` is a task too.
 """
 from __future__ import annotations
 
