@@ -20,14 +20,17 @@ loads = 0                                # models unpickled by this process (rea
 
 
 class Shipped:
-    """``model`` with the digest of its pickle; pickles as the bytes alone."""
+    """``model``, pickled (once, when first sent: a serial sweep never is) as its bytes and
+    their digest."""
 
     def __init__(self, model):
-        self.data = pickle.dumps(model, protocol=pickle.HIGHEST_PROTOCOL)
-        self.digest = hashlib.sha256(self.data).hexdigest()
+        self.data = self.digest = None
         self._model = model
 
     def __getstate__(self):
+        if self.data is None:
+            self.data = pickle.dumps(self._model, protocol=pickle.HIGHEST_PROTOCOL)
+            self.digest = hashlib.sha256(self.data).hexdigest()
         return {"data": self.data, "digest": self.digest}
 
     def __setstate__(self, state):

@@ -123,7 +123,8 @@ def sweep(model, designs, task, client=None, chunk=None, progress=None, **option
     ``if __name__ == "__main__":`` guard.
     chunk: designs per chunk (default :func:`default_chunk`); the table does not depend on the
     scheduler, only on the chunks.
-    progress: a callable receiving a line per completed chunk, or True for stderr.
+    progress: a callable receiving a line as chunks complete (at most ``PROGRESS_STEPS``), or
+    True for stderr.
     """
     names, values = design_table(model, designs)
     job = make_task(task, **options)
