@@ -9,6 +9,7 @@ Arguments and output paths are checked before any work; a run asks at most
 from __future__ import annotations
 
 import argparse
+import csv
 import sys
 import tempfile
 import time
@@ -176,6 +177,8 @@ def _folder_writable(folder: Path, what: str, path) -> Path:
 def _trajectory(args, mech):
     from .trajectory import Trajectory
     coords = mech.coordinate_names()
+    if getattr(args, "motion_from", None):
+        return _motion_from(args, mech)
     motion = _assignments(args.motion, mech, coords, "--motion", symbols="t")
     if motion:
         return Trajectory.from_expressions(motion, mech.t, _duration(args.duration, 1.0))
@@ -188,6 +191,25 @@ def _trajectory(args, mech):
     traj = Trajectory.from_spec(spec, mech.t)
     return traj if args.duration is None else Trajectory(traj.names, traj.position, traj.velocity,
                                                          traj.acceleration, _duration(args.duration, spec.duration))
+
+
+def _motion_from(args, mech):
+    """``--motion-from data.csv``: the CSV's columns named after coordinates, through a cubic spline."""
+    from .trajectory import Trajectory
+    if args.motion or args.trajectory:
+        raise BadInput("--motion-from: give it instead of --motion and --trajectory, not with them")
+    try:
+        with open(args.motion_from, newline="", encoding="utf-8") as handle:
+            header = [h.strip() for h in next(csv.reader(handle), [])]
+    except (OSError, UnicodeDecodeError, csv.Error) as exc:
+        raise BadInput(f"--motion-from {args.motion_from}: cannot read it as CSV ({exc})") from None
+    names = [h for h in header if h in mech.coordinate_names()]
+    if not names:
+        raise BadInput(f"--motion-from {args.motion_from}: no column is a coordinate of {mech.name!r} "
+                       f"(coordinates: {', '.join(mech.coordinate_names())})")
+    traj = Trajectory.from_csv(args.motion_from, names)
+    return traj if args.duration is None else Trajectory(traj.names, traj.position, traj.velocity,
+                                                         traj.acceleration, _duration(args.duration, traj.duration))
 
 
 def _outputs(args, default):
@@ -801,6 +823,29 @@ def cmd_demo(args) -> int:
     return 0
 
 
+def cmd_identify(args) -> int:
+    from .identify import Measurements, identify
+    from .identify.report import write_report
+    console = _Console(args.quiet)
+    data_path = Path(args.data)
+    if not data_path.is_file():
+        raise BadInput(f"data {data_path}: no such file")
+    out = Path(args.out)
+    _folder_writable(out if out.is_dir() else out.parent, "--out", out)
+    mech = _mechanism(args.model)
+    model = _numeric(console, mech)
+    try:
+        data = Measurements.from_csv(data_path, model)
+    except (ValueError, IndexError) as exc:
+        raise BadInput(f"data {data_path}: not a results CSV (names row, units row, numbers): {exc}") from None
+    independent = args.independent.split(",") if args.independent else None
+    method = args.method if data.inputs else "output_error"            # a free response: no input measured
+    fit = console.run(f"identification ({method}), {len(data.t)} samples", identify, model, data, args.params,
+                      method=method, window=args.window, order=args.order, independent=independent)
+    print(fit.summary())
+    return _footer(console, write_report(fit, out, mech.name))
+
+
 # -- parser --------------------------------------------------------------------------------
 
 def _sub(sub, name, fn, help_, example, model=True):
@@ -817,6 +862,9 @@ def _trajectory_args(p):
     p.add_argument("--trajectory", help="a named trajectory of the model file (default: the first)")
     p.add_argument("--motion", action="append", metavar="COORD=EXPR",
                    help="prescribe a coordinate as an expression in t (repeatable), instead of --trajectory")
+    p.add_argument("--motion-from", metavar="CSV",
+                   help="prescribe the coordinates named in a CSV's header (a column t [s], a units row "
+                        "allowed) through a cubic spline of its rows, instead of --trajectory")
     p.add_argument("--duration", type=float, help="seconds (default: the trajectory's)")
     p.add_argument("--dt", type=float, default=1e-3,
                    help=f"sample step [s] (default: %(default)s; at most {MAX_SAMPLES:,} samples)")
@@ -938,6 +986,18 @@ def build_parser() -> argparse.ArgumentParser:
     dm = _sub(sub, "demo", cmd_demo, "the 2RSS+PPaP end to end: figures 5-7 and a CSV",
               "loopdyn demo --out loopdyn-demo", model=False)
     dm.add_argument("--out", default="loopdyn-demo", help="folder for the outputs (default: %(default)s)")
+    idf = _sub(sub, "identify", cmd_identify, "estimate parameters from measured motion and inputs: estimates "
+               "with 95 % intervals (CSV), a Markdown summary and figures",
+               "loopdyn identify chain_l_slider.yaml data.csv --params c_pri,F_c --out report/")
+    idf.add_argument("data", help="a CSV (names row, units row): t, the measured coordinates, the inputs "
+                     "(none: a free response, fitted by output error)")
+    idf.add_argument("--params", required=True, help="comma-separated parameters to estimate")
+    idf.add_argument("--method", choices=("ols", "wls", "nonlinear", "output_error"), default="wls",
+                     help="estimator (default: %(default)s; output_error when the data hold no input)")
+    idf.add_argument("--window", type=int, default=21, help="Savitzky–Golay window, odd, samples (default: %(default)s)")
+    idf.add_argument("--order", type=int, default=3, help="Savitzky–Golay degree (default: %(default)s)")
+    idf.add_argument("--independent", help="the measured coordinates that fix the configuration (default: chosen)")
+    idf.add_argument("--out", default="identify-report", help="folder for the report (default: %(default)s)")
     return p
 
 
