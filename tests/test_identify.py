@@ -213,6 +213,7 @@ def test_cli_identify(slider, tmp_path, capsys):
     class Table:
         t, q, u = data.t, data.coordinates["zL1"][:, None], np.zeros((len(data.t), 1))
         tau = data.inputs["F"][:, None]
+        coordinate_names, input_names = tuple(slider.coordinate_names), tuple(slider.input_names)
     write_csv(tmp_path / "data.csv", slider, Table)
     out = tmp_path / "report"
     assert main(["identify", str(model_file), str(tmp_path / "data.csv"), "--params", "c_pri,F_c", "--window", "31",
