@@ -849,7 +849,8 @@ def cmd_identify(args) -> int:
 # -- parser --------------------------------------------------------------------------------
 
 def _sub(sub, name, fn, help_, example, model=True):
-    p = sub.add_parser(name, help=help_, description=help_, epilog=f"example:\n  {example}",
+    # argparse %-formats a subcommand's help (not its description): "95 %" must reach it as "95 %%"
+    p = sub.add_parser(name, help=help_.replace("%", "%%"), description=help_, epilog=f"example:\n  {example}",
                        formatter_class=argparse.RawDescriptionHelpFormatter)
     if model:
         p.add_argument("model", help="a model file (.yaml) or a built-in example name")
