@@ -857,9 +857,9 @@ def build_parser() -> argparse.ArgumentParser:
               "loopdyn demo --out loopdyn-demo", model=False)
     dm.add_argument("--out", default="loopdyn-demo", help="folder for the outputs (default: %(default)s)")
     idf = _sub(sub, "identify", cmd_identify, "estimate parameters from measured motion and inputs: estimates "
-               "with 95 % intervals (CSV), a Markdown summary and figures",
+               "with 95 %% intervals (CSV), a Markdown summary and figures",
                "loopdyn identify chain_l_slider.yaml data.csv --params c_pri,F_c --out report/")
-    idf.add_argument("data", help="a CSV (names row, units row): t, the measured coordinates, the inputs "
+    idf.add_argument("data", help="a CSV (headers such as 'q1 [m]'): t, the measured coordinates, the inputs "
                      "(none: a free response, fitted by output error)")
     idf.add_argument("--params", required=True, help="comma-separated parameters to estimate")
     idf.add_argument("--method", choices=("ols", "wls", "nonlinear", "output_error"), default="wls",
