@@ -91,7 +91,7 @@ typedef struct {
 } R(ld_work_t);
 
 /* Ĵ⁻¹ b in place for a right-hand side b (F->n) in the unscaled rows. */
-static void R(factor_solve)(const R(ld_factor_t) *F, real *b)
+LD_MAYBE_UNUSED static void R(factor_solve)(const R(ld_factor_t) *F, real *b)
 {
     for (int i = 0; i < F->n; i++) b[i] *= F->sc[i];
     R(lu_solve)(F->n, F->lu, F->piv, b, 1);
@@ -109,7 +109,7 @@ static double R(lu_sign)(int n, const real *lu, const int *piv)
     return sign;
 }
 
-static double R(factor_sign)(const R(ld_factor_t) *F)
+LD_MAYBE_UNUSED static double R(factor_sign)(const R(ld_factor_t) *F)
 {
     return R(lu_sign)(F->n, F->lu, F->piv);
 }

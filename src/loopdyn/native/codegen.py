@@ -13,6 +13,7 @@ Heaviside, NaN) the printer writes as calls of helpers defined in the header bel
 """
 from __future__ import annotations
 
+import re
 from importlib import resources
 
 import numpy as np
@@ -43,18 +44,31 @@ def c_function(name: str, g, args: dict) -> str:
     and C) as a C function."""
     params = [{"t": "real t", "p": "const double *p"}.get(a, f"const real *{a}") for a in args]
     params += [f"real *o{k}" for k in range(len(g.shapes))]
-    lines = [f"LD_GROUP static void R(ld_{name})({', '.join(params)})", "{"]
-    for arg, syms in args.items():
-        lines += ([f"    const real {syms[0]} = t;"] if arg == "t"
-                  else [f"    const real {s} = {arg}[{i}];" for i, s in enumerate(syms)])
-    lines += [f"    memset(o{k}, 0, {int(np.prod(shape, dtype=int))} * sizeof(real));"
-              for k, shape in enumerate(g.shapes)]
-    lines += [f"    const real {sym} = {e};" for sym, e in g.repl]
+    stores = []
     for (k, idx), e in zip(g.where, g.reduced):
         shape = g.shapes[k]
         flat = int(np.ravel_multi_index(tuple(int(i) for i in idx), shape)) if shape else 0
-        lines.append(f"    o{k}[{flat}] = {e};")
-    return "\n".join(lines + ["}", ""])
+        stores.append(f"    o{k}[{flat}] = {e};")
+    # only what the outputs read is computed or unpacked, and every argument is marked used, so
+    # the source compiles under -Wall -Wextra -Werror (the exported library, loopdyn.io.export_c)
+    used, repl = _symbols("\n".join(stores)), []
+    for sym, e in reversed(g.repl):
+        if sym in used:
+            repl.append(f"    const real {sym} = {e};")
+            used |= _symbols(e)
+    body = [f"    memset(o{k}, 0, {int(np.prod(shape, dtype=int))} * sizeof(real));"
+            for k, shape in enumerate(g.shapes)] + repl[::-1] + stores
+    lines = [f"LD_GROUP static void R(ld_{name})({', '.join(params)})", "{"]
+    lines += [f"    (void){arg};" for arg in args]
+    for arg, syms in args.items():
+        lines += [f"    const real {s} = {'t' if arg == 't' else f'{arg}[{i}]'};"
+                  for i, s in enumerate(syms) if str(s) in used]
+    return "\n".join(lines + body + ["}", ""])
+
+
+def _symbols(text: str) -> set:
+    """The generated names (``_q0``, ``_p3``, ``_x12``, …) an expression's text reads."""
+    return set(re.findall(r"\b_[A-Za-z]\w*\b", text))
 
 
 def c_source(model, functions: dict) -> str:

@@ -23,6 +23,13 @@
 #define LD_KERNEL
 #define LD_SELDOM
 #endif
+/* what only inverse kinematics calls, in double: its long double copy is never called, and
+ * -Wall would reject it in the exported library (loopdyn.io.export_c) */
+#if defined(__GNUC__)
+#define LD_MAYBE_UNUSED __attribute__((unused))
+#else
+#define LD_MAYBE_UNUSED
+#endif
 
 #define LD_NEWTON_AIM 1e-3         /* the integrator's Newton aims this far below its tolerance */
 enum { LD_OK = 0, LD_FAILED = 1, LD_CONDITION = 2, LD_FULL = 3, LD_SINGULAR = 4, LD_NEWTON = 5, LD_PAUSE = 6,
