@@ -19,8 +19,9 @@ from loopdyn.native.library import compiler
 from loopdyn.solve.partition import complement, partition
 
 STRICT = ["-std=c99", "-Wall", "-Wextra", "-pedantic", "-Werror", "-O2"]
+FAST = STRICT[:-1] + ["-O1"]      # the warnings that need optimisation, in 60 % of -O2's build time
 NAMES = sorted(loopdyn.examples.CATALOGUE)
-TOL = 1e-12             # relative, on each result vector's largest entry
+TOL = 1e-13             # relative to each vector's largest entry (measured: 4e-15; the issue asks 1e-12)
 D, I = ctypes.POINTER(ctypes.c_double), ctypes.POINTER(ctypes.c_int)
 
 
@@ -36,7 +37,7 @@ def _build(name, root: Path):
     folder = root / name
     export_c(model, folder)
     lib = folder / f"lib{name}.so"
-    run = subprocess.run([compiler(), *STRICT, "-fPIC", "-shared", "-o", str(lib), str(folder / f"{name}.c"), "-lm"],
+    run = subprocess.run([compiler(), *FAST, "-fPIC", "-shared", "-o", str(lib), str(folder / f"{name}.c"), "-lm"],
                          capture_output=True, text=True)
     assert run.returncode == 0, run.stderr[-3000:]
     return model, ctypes.CDLL(str(lib))
@@ -163,3 +164,14 @@ def test_bad_index_and_prefix(built, tmp_path):
                                             _c(np.zeros(model.k)), _c(bad, I), _c(out), _c(out.copy())) == 9
     with pytest.raises(loopdyn.ModelError, match="not a C identifier"):
         export_c(model, tmp_path, prefix="5bar")
+
+
+def test_cli_export(tmp_path, capsys):
+    from loopdyn.cli import main
+    assert main(["export", "five_bar", "--c", str(tmp_path / "lib"), "--prefix", "fb", "--quiet"]) == 0
+    assert sorted(p.name for p in (tmp_path / "lib").iterdir()) == ["CMakeLists.txt", "Makefile", "fb.c", "fb.h",
+                                                                     "fb_test.c"]
+    assert "wrote" in capsys.readouterr().out
+    assert main(["export", "five_bar", "--c", str(tmp_path / "x"), "--prefix", "a-b", "--quiet"]) == 2
+    assert "not a C identifier" in capsys.readouterr().err
+    assert main(["export", "five_bar", "--c", str(tmp_path / "no" / "such"), "--quiet"]) == 2

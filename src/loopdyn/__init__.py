@@ -6,6 +6,7 @@ from .derive import ConstraintReport, SymbolicModel, derive
 from .errors import (AssemblyError, InconsistentStateError, LimitError, LoopdynError, ModelError,
                      SingularConfigurationError, UnderactuatedError)
 from .io import ExpressionError, ModelFileError, load, save
+from .io.export_c import export_c
 from .identify import (BaseParameters, Excitation, Identification, Measurements, Regressor, base_parameters,
                        excitation)
 from .identify import identify  # noqa: E402 - the function; the subpackage stays importable as loopdyn.identify.*
@@ -27,7 +28,7 @@ __all__ = [
     "Trajectory", "accelerations", "assemble", "assemble_designs", "forward_dynamics", "choose_independent", "inverse_dynamics",
     "inverse_kinematics", "mobility", "partition", "quintic", "simulate", "velocities",
     "LimitError", "Reactions", "reaction_forces", "reactions", "Workspace", "workspace",
-    "ExpressionError", "ModelFileError", "load", "save",
+    "ExpressionError", "ModelFileError", "export_c", "load", "save",
     "BaseParameters", "Excitation", "Identification", "Measurements", "Regressor", "base_parameters", "excitation",
     "identify",
     "AssemblyError", "ConstraintReport", "InconsistentStateError", "LoopdynError", "Mechanism", "ModelError", "NumericModel",

@@ -736,6 +736,16 @@ def cmd_identify(args) -> int:
     return _footer(console, write_report(fit, out, mech.name))
 
 
+def cmd_export(args) -> int:
+    from .io.export_c import export_c
+    console = _Console(args.quiet)
+    out = Path(args.c)
+    _folder_writable(out if out.is_dir() else out.parent, "--c", out)
+    mech, model = _model(args, console)
+    files = console.run("C library", export_c, model, out, prefix=args.prefix)
+    return _footer(console, files)
+
+
 # -- parser --------------------------------------------------------------------------------
 
 def _sub(sub, name, fn, help_, example, model=True):
@@ -868,6 +878,12 @@ def build_parser() -> argparse.ArgumentParser:
     idf.add_argument("--order", type=int, default=3, help="Savitzky–Golay degree (default: %(default)s)")
     idf.add_argument("--independent", help="the measured coordinates that fix the configuration (default: chosen)")
     idf.add_argument("--out", default="identify-report", help="folder for the report (default: %(default)s)")
+    ex = _sub(sub, "export", cmd_export, "the model as a standalone C99 library for controllers: inverse and "
+              "forward dynamics (eq. 19, 20) and Newton's assembly, parameters as arguments",
+              "loopdyn export rss_ppap --c rss_ppap_c && make -C rss_ppap_c test")
+    ex.add_argument("--c", required=True, metavar="DIR", help="folder for PREFIX.h, PREFIX.c, PREFIX_test.c, "
+                                                              "Makefile and CMakeLists.txt (created)")
+    ex.add_argument("--prefix", help="C identifier every exported name begins with (default: the model's name)")
     return p
 
 
