@@ -43,6 +43,8 @@ def export_c(model, directory, prefix: str | None = None) -> list[Path]:
     if not hasattr(model, "c_source"):
         from ..cache import cached_model
         model = cached_model(model)[0]
+    if not model.c_source:
+        raise ModelError(f"model {model.name!r} has no C form to export")
     prefix = _prefix(model.name if prefix is None else prefix, given=prefix is not None)
     folder = Path(directory)
     try:
