@@ -136,8 +136,8 @@ def header(model, prefix: str) -> str:
  *     the {up}_NQ coordinates Newton holds (the others, MH of them, it moves).  NULL means the
  *     defaults {prefix}_independent_speeds / {prefix}_independent_coordinates (the actuators when
  *     independent).  Choose another set near a singular position of the default one.
- *   - Every function returns 0 ({up}_OK) or one of the codes below; outputs are written only on
- *     success (cond and residual always).
+ *   - Every function returns 0 ({up}_OK) or one of the codes below; after a failure the outputs
+ *     (and q of Newton) hold no meaningful values, except cond and residual.
  *   - Re-entrant and thread-safe: each call allocates its work arrays on the heap (malloc) and
  *     frees them before returning; no global state.
  *
