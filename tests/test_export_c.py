@@ -55,11 +55,14 @@ def _c(a, kind=D):
     return None if a is None else a.ctypes.data_as(kind)
 
 
+ERRORS: dict = {}          # the largest relative error of each comparison, for the figures below
+
+
 def _close(got, want, what):
     scale = max(np.abs(want).max(initial=0.0), 1e-300)
     err = np.abs(got - want).max(initial=0.0) / scale
+    ERRORS[what] = max(ERRORS.get(what, 0.0), err)
     assert err <= TOL, f"{what}: relative error {err:.2e}"
-    return err
 
 
 def _state(model, rng):
@@ -175,3 +178,16 @@ def test_cli_export(tmp_path, capsys):
     assert main(["export", "five_bar", "--c", str(tmp_path / "x"), "--prefix", "a-b", "--quiet"]) == 2
     assert "not a C identifier" in capsys.readouterr().err
     assert main(["export", "five_bar", "--c", str(tmp_path / "no" / "such"), "--quiet"]) == 2
+
+
+if __name__ == "__main__":       # the figures: build time per example and the largest errors
+    import tempfile
+    import time
+    root = Path(tempfile.mkdtemp())
+    for name in NAMES:
+        t0 = time.perf_counter()
+        built_one = _build(name, root)
+        print(f"{name:20s} n = {built_one[0].n:2d}  build {time.perf_counter() - t0:4.1f} s", flush=True)
+        test_export_matches_loopdyn(({name: built_one}, root), name)
+    for what, err in ERRORS.items():
+        print(f"{what:28s} {err:.1e}")
