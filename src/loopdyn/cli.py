@@ -846,6 +846,16 @@ def cmd_identify(args) -> int:
     return _footer(console, write_report(fit, out, mech.name))
 
 
+def cmd_export(args) -> int:
+    from .io.export_c import export_c
+    console = _Console(args.quiet)
+    out = Path(args.c)
+    _folder_writable(out if out.is_dir() else out.parent, "--c", out)
+    mech, model = _model(args, console)
+    files = console.run("C library", export_c, model, out, prefix=args.prefix)
+    return _footer(console, files)
+
+
 # -- parser --------------------------------------------------------------------------------
 
 def _sub(sub, name, fn, help_, example, model=True):
@@ -988,9 +998,9 @@ def build_parser() -> argparse.ArgumentParser:
               "loopdyn demo --out loopdyn-demo", model=False)
     dm.add_argument("--out", default="loopdyn-demo", help="folder for the outputs (default: %(default)s)")
     idf = _sub(sub, "identify", cmd_identify, "estimate parameters from measured motion and inputs: estimates "
-               "with 95 % intervals (CSV), a Markdown summary and figures",
+               "with 95 %% intervals (CSV), a Markdown summary and figures",
                "loopdyn identify chain_l_slider.yaml data.csv --params c_pri,F_c --out report/")
-    idf.add_argument("data", help="a CSV (names row, units row): t, the measured coordinates, the inputs "
+    idf.add_argument("data", help="a CSV (headers such as 'q1 [m]'): t, the measured coordinates, the inputs "
                      "(none: a free response, fitted by output error)")
     idf.add_argument("--params", required=True, help="comma-separated parameters to estimate")
     idf.add_argument("--method", choices=("ols", "wls", "nonlinear", "output_error"), default="wls",
@@ -999,6 +1009,12 @@ def build_parser() -> argparse.ArgumentParser:
     idf.add_argument("--order", type=int, default=3, help="Savitzky–Golay degree (default: %(default)s)")
     idf.add_argument("--independent", help="the measured coordinates that fix the configuration (default: chosen)")
     idf.add_argument("--out", default="identify-report", help="folder for the report (default: %(default)s)")
+    ex = _sub(sub, "export", cmd_export, "the model as a standalone C99 library for controllers: inverse and "
+              "forward dynamics (eq. 19, 20) and Newton's assembly, parameters as arguments",
+              "loopdyn export rss_ppap --c rss_ppap_c && make -C rss_ppap_c test")
+    ex.add_argument("--c", required=True, metavar="DIR", help="folder for PREFIX.h, PREFIX.c, PREFIX_test.c, "
+                                                              "Makefile and CMakeLists.txt (created)")
+    ex.add_argument("--prefix", help="C identifier every exported name begins with (default: the model's name)")
     return p
 
 
