@@ -13,7 +13,7 @@ from .solve import (Approach, Dexterity, Jacobians, Singularities, SingularityRe
                     SimulationResult, reaction_forces, reactions,
                     accelerations, assemble, assemble_designs, choose_independent, initial_state, forward_dynamics, inverse_dynamics, inverse_kinematics,
                     mobility, partition, simulate, velocities, Workspace, workspace)
-from .study import grid, latin_hypercube, sweep, task
+from .study import Optimum, grid, latin_hypercube, optimize, sweep, task
 from .trajectory import Trajectory, quintic
 from .transforms import Transform, rot, rot_x, rot_y, rot_z, trans
 
@@ -28,5 +28,5 @@ __all__ = [
     "ExpressionError", "ModelFileError", "load", "save",
     "AssemblyError", "ConstraintReport", "InconsistentStateError", "LoopdynError", "Mechanism", "ModelError", "NumericModel",
     "SingularConfigurationError", "SymbolicModel", "Transform", "UnderactuatedError", "compile",
-    "derive", "examples", "grid", "latin_hypercube", "sweep", "task", "rot", "rot_x", "rot_y", "rot_z", "trans",
+    "derive", "examples", "grid", "latin_hypercube", "Optimum", "optimize", "sweep", "task", "rot", "rot_x", "rot_y", "rot_z", "trans",
 ]
