@@ -12,8 +12,8 @@ import time
 import numpy as np
 
 import loopdyn as ld
-from loopdyn.identify import Regressor
-from loopdyn.identify.worked import RSS_PARAMS
+from loopdyn.studies.identify import Regressor
+from loopdyn.studies.identify.worked import RSS_PARAMS
 
 
 def best(fn, repeat=5):

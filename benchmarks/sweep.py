@@ -31,10 +31,10 @@ import numpy as np
 import loopdyn as ld
 from loopdyn.cache import cached_model
 from loopdyn.examples import rss_ppap, rss_ppap_trajectory
-from loopdyn.study import shipped as shipping
-from loopdyn.study.cluster import disconnect, local_cluster
-from loopdyn.study.sweep import _chunks, default_chunk, run_chunk
-from loopdyn.study.tasks import task
+from loopdyn.studies import shipped as shipping
+from loopdyn.studies.cluster import disconnect, local_cluster
+from loopdyn.studies.sweep import _chunks, default_chunk, run_chunk
+from loopdyn.studies.tasks import task
 
 BOUNDS = {"r": (0.10, 0.16), "l": (0.28, 0.34), "m_B": (0.40, 0.60)}
 
@@ -67,8 +67,8 @@ def pool_rows(model, designs, samples, workers):
     chunks = _chunks(len(values), default_chunk(len(values)))
     t0 = time.perf_counter()
     with ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as pool:
-        box = shipping.Shipped(model)
-        futures = [pool.submit(run_chunk, box, job, names, values[s:e]) for s, e in chunks]
+        box, prepared = shipping.Shipped(model), job.prepare(model)
+        futures = [pool.submit(run_chunk, box, job, prepared, names, values[s:e]) for s, e in chunks]
         rows = [r for f in futures for r in f.result()]
     return rows, time.perf_counter() - t0
 
@@ -89,7 +89,7 @@ def worker_counts(client):
     """Per worker: models unpickled by the sweep (Shipped) and native libraries compiled."""
     def counts():
         from loopdyn.native import library
-        from loopdyn.study import shipped
+        from loopdyn.studies import shipped
         return {"models_unpickled": shipped.loads, "c_builds": library.builds, "c_loads": library.loads}
     return client.run(counts)
 

@@ -87,7 +87,7 @@ def test_plot_of_a_sweep_refuses_a_results_csv_and_unknown_columns(tmp_path, cap
 
 
 def test_sweep_on_a_running_scheduler(tmp_path, capsys):
-    from loopdyn.study.cluster import local_cluster
+    from loopdyn.studies.cluster import local_cluster
     serial, remote = tmp_path / "s.csv", tmp_path / "r.csv"
     args = ["sweep", "five_bar", "--param", "L1=0.2,0.21", "--samples", "51", "--quiet"]
     assert main(args + ["--out", str(serial)]) == 0

@@ -1,7 +1,7 @@
 """Identification: the regressor, base parameters, the estimators and the paper's experiments (§4).
 
 The measurements are synthesised by loopdyn with known parameters and documented sensor noise
-(:mod:`loopdyn.identify.synthetic`); an estimate is checked against the truth it was made with,
+(:mod:`loopdyn.studies.identify.synthetic`); an estimate is checked against the truth it was made with,
 through its own 95 % interval, and intervals against the 1/√N law of independent samples.
 """
 import csv
@@ -12,7 +12,7 @@ import pytest
 from scipy.stats import chi2
 
 import loopdyn as ld
-from loopdyn.identify import fourier, noise_gains, worked
+from loopdyn.studies.identify import fourier, noise_gains, worked
 from loopdyn.native import library
 
 RSS_TRUTH = np.array([0.20, 0.10, 0.80, 0.15, 0.30, 0.50, 0.001, 15.0])     # rss_ppap's values of RSS_PARAMS
@@ -234,7 +234,7 @@ def test_cli_identify(slider, tmp_path, capsys):
 
 @pytest.fixture(scope="module")
 def rss_standard():
-    from loopdyn.identify import inertial_mechanism, standard_names
+    from loopdyn.studies.identify import inertial_mechanism, standard_names
     mech = inertial_mechanism(ld.examples.rss_ppap())
     model = ld.compile(ld.derive(mech))
     names = [n for b in mech.bodies for n in standard_names(b.name)] + ["c_rev", "c_pri"]

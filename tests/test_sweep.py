@@ -5,7 +5,7 @@ import pytest
 
 import loopdyn as ld
 from loopdyn.cache import cached_model
-from loopdyn.study.sweep import default_chunk
+from loopdyn.studies.sweep import default_chunk
 
 
 @pytest.fixture(scope="module")

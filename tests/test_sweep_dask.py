@@ -13,8 +13,8 @@ import pytest
 
 import loopdyn as ld
 from loopdyn.cache import cached_model
-from loopdyn.study import shipped
-from loopdyn.study.cluster import local_cluster
+from loopdyn.studies import shipped
+from loopdyn.studies.cluster import local_cluster
 
 cloudpickle.register_pickle_by_value(sys.modules[__name__])     # the workers cannot import this file
 

@@ -7,9 +7,6 @@ from .errors import (AssemblyError, InconsistentStateError, LimitError, LoopdynE
                      SingularConfigurationError, UnderactuatedError)
 from .io import ExpressionError, ModelFileError, load, save
 from .io.export_c import export_c
-from .identify import (BaseParameters, Excitation, Identification, Measurements, Regressor, base_parameters,
-                       excitation)
-from .identify import identify  # noqa: E402 - the function; the subpackage stays importable as loopdyn.identify.*
 from .mechanism import Mechanism
 from .solve import (Approach, Dexterity, Jacobians, Singularities, SingularityReport, characteristic_length, dexterity,
                     global_conditioning_index, jacobians, singularities, singularity,
@@ -17,7 +14,9 @@ from .solve import (Approach, Dexterity, Jacobians, Singularities, SingularityRe
                     SimulationResult, reaction_forces, reactions,
                     accelerations, assemble, assemble_designs, choose_independent, initial_state, forward_dynamics, inverse_dynamics, inverse_kinematics,
                     mobility, partition, simulate, velocities, Workspace, workspace)
-from .study import Optimum, grid, latin_hypercube, optimize, sweep, task
+from .studies import Optimum, grid, latin_hypercube, optimize, sweep, task
+from .studies.identify import (BaseParameters, Excitation, Identification, Measurements, Regressor, base_parameters,
+                               excitation, identify)
 from .trajectory import Trajectory, quintic
 from .transforms import Transform, rot, rot_x, rot_y, rot_z, trans
 

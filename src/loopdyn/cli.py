@@ -630,7 +630,7 @@ def _design_axes(items, mech) -> dict:
 
 def _sweep_task(args, mech):
     """``--task inverse-dynamics[:TRAJECTORY] | workspace | simulate`` -> (task, description)."""
-    from .study import task
+    from .studies import task
     kind, _, arg = args.task.partition(":")
     if kind == "inverse-dynamics":
         if not mech.trajectories:
@@ -653,7 +653,7 @@ def _sweep_task(args, mech):
 
 def cmd_sweep(args) -> int:
     from .io import write_table
-    from .study import grid, sweep
+    from .studies import grid, sweep
     console = _Console(args.quiet)
     mech = _mechanism(args.model)
     designs = grid(_design_axes(args.param, mech))
@@ -669,13 +669,13 @@ def cmd_sweep(args) -> int:
     client, where = None, "in this process"
     try:
         if args.workers is not None or args.scheduler:
-            from .study.cluster import connect
+            from .studies.cluster import connect
             client, where = console.run("Dask cluster", connect, args.scheduler, args.workers)
         table = console.run(f"sweep of {len(designs)} designs", sweep, model, designs, job, client=client,
                             chunk=args.chunk, progress=console.say)
     finally:
         if client is not None:
-            from .study.cluster import disconnect
+            from .studies.cluster import disconnect
             disconnect(client)
     write_table(out, table)
     counts = table["status"].value_counts()
@@ -824,8 +824,8 @@ def cmd_demo(args) -> int:
 
 
 def cmd_identify(args) -> int:
-    from .identify import Measurements, identify
-    from .identify.report import write_report
+    from .studies.identify import Measurements, identify
+    from .studies.identify.report import write_report
     console = _Console(args.quiet)
     data_path = Path(args.data)
     if not data_path.is_file():

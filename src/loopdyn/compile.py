@@ -587,7 +587,7 @@ def compile(model: SymbolicModel, params: dict | None = None) -> NumericModel:  
 
 def generate(name: str, outputs: list, args: dict) -> _Group:
     """One group generated outside a :class:`NumericModel` by the same CSE and printer (batched and
-    scalar Python; used by :mod:`loopdyn.identify` for the regressor).  ``outputs``: (label, SymPy
+    scalar Python; used by :mod:`loopdyn.studies.identify` for the regressor).  ``outputs``: (label, SymPy
     expression in the symbols of ``args``, shape); ``args``: argument name -> its symbols, as in
     :func:`_python_sources`.  ``group.batched(*arrays)`` returns the outputs."""
     reduced = _cse(name, outputs)

@@ -1,5 +1,5 @@
 """The worked examples of identification, on measurements synthesised by loopdyn with known
-parameters and documented sensor noise (``python -m loopdyn.identify.worked`` prints them all).
+parameters and documented sensor noise (``python -m loopdyn.studies.identify.worked`` prints them all).
 
 1. :func:`pendulum_decay`: the paper's pendulum experiment, chain L released from an angle, its
    free decay read by an encoder; ``c_rev`` by output error, beside the logarithmic decrement.
@@ -20,13 +20,13 @@ import sympy as sp
 from scipy.signal import find_peaks
 from scipy.stats import t as student
 
-from ..compile import compile as compile_model
-from ..derive import derive
-from ..examples import chain_l, rss_ppap, rss_ppap_trajectory
-from ..solve.inverse import inverse_dynamics, inverse_kinematics
-from ..solve.direct import simulate
-from ..solve.partition import partition
-from ..trajectory import Trajectory
+from ...compile import compile as compile_model
+from ...derive import derive
+from ...examples import chain_l, rss_ppap, rss_ppap_trajectory
+from ...solve.inverse import inverse_dynamics, inverse_kinematics
+from ...solve.direct import simulate
+from ...solve.partition import partition
+from ...trajectory import Trajectory
 from .data import Measurements, differentiate
 from .estimate import identify
 from .excitation import excitation, fourier
@@ -176,7 +176,7 @@ def design_comparison(model=None, design=None, runs: int = 10, cycles: int = 2):
 def pendulum_figure(path, dec: Decay | None = None):
     """The pendulum-decay fit: the encoder's readings, the fitted simulation and the decrement's
     peaks, saved to ``path`` (the README's figure)."""
-    from ..plot import _finish, close, plt
+    from ...plot import _finish, close, plt
     dec = dec or pendulum_decay()
     fit = dec.fit
     fig, ax = plt.subplots(figsize=(6.4, 2.8))
@@ -226,4 +226,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    main()      # python -m loopdyn.identify.worked [--figure docs/figures/identify_pendulum.png]
+    main()      # python -m loopdyn.studies.identify.worked [--figure docs/figures/identify_pendulum.png]

@@ -1,6 +1,6 @@
 """Sweeps on Dask (``dask.distributed``, the optional extra ``loopdyn[distributed]``).
 
-Each chunk of designs is one Dask task running :func:`~loopdyn.study.sweep.run_chunk`, the
+Each chunk of designs is one Dask task running :func:`~loopdyn.studies.sweep.run_chunk`, the
 function the serial sweep runs, so the rows are the same to the last bit; they are put back
 in the designs' order whatever order the chunks finish in.
 

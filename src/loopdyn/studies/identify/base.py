@@ -14,11 +14,11 @@ import numpy as np
 import scipy.linalg
 import sympy as sp
 
-from ..errors import ModelError
-from ..numerics import newton_batch
-from ..solve.assembly import assemble
-from ..solve.kinetostatics import characteristic_length
-from ..solve.partition import accelerations, default_independent, growth, partition
+from ...errors import ModelError
+from ...numerics import newton_batch
+from ...solve.assembly import assemble
+from ...solve.kinetostatics import characteristic_length
+from ...solve.partition import accelerations, default_independent, growth, partition
 
 RANK_TOL = 1e-8        # |R_ii| / |R_00| below this: the column depends on the ones before it
 

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import sympy as sp
 
-from ..errors import ModelError
+from ...errors import ModelError
 
 STANDARD = ("m", "mx", "my", "mz", "Ixx", "Ixy", "Ixz", "Iyy", "Iyz", "Izz")
 DESCRIPTION = ("m", "cx", "cy", "cz", "Icxx", "Icxy", "Icxz", "Icyy", "Icyz", "Iczz")
@@ -81,7 +81,7 @@ def standard_columns(sym, E, names):
             continue                          # a parameter of that name, not a body's standard set
         if None in theta:
             raise ModelError(f"{name!r}: body {body!r} of {sym.name!r} has no independent inertial parameters "
-                             "(derive loopdyn.identify.inertial_mechanism(mech) for the standard set)")
+                             "(derive loopdyn.studies.identify.inertial_mechanism(mech) for the standard set)")
         phi = sp.symbols(f"_phi0:{len(STANDARD)}")
         back = dict(zip(phi, _phi_of_theta(theta)))
         j = STANDARD.index(quantity)

@@ -4,7 +4,7 @@
 * ``'wls'``: the same, each residual weighted by its variance: the input sensor's (estimated
   from the residuals, per input, unless given) plus the position noise amplified by the
   differentiator into the speeds and accelerations and carried to ``τ`` through ``∂τ/∂ū`` and
-  ``∂τ/∂u̇̄`` (:mod:`loopdyn.identify.data`); iterated, since the variance depends on ``π``.
+  ``∂τ/∂u̇̄`` (:mod:`loopdyn.studies.identify.data`); iterated, since the variance depends on ``π``.
 * ``'nonlinear'``: any parameters (lengths, offsets too): ``scipy.optimize.least_squares`` on the
   weighted input residual, inverse kinematics and dynamics of the run-time-parameter model per
   candidate (the compiled code is shared, nothing is rebuilt).
@@ -23,10 +23,10 @@ from pathlib import Path
 import numpy as np
 from scipy.optimize import least_squares
 
-from ..errors import LoopdynError, ModelError
-from ..solve.direct import simulate
-from ..solve.inverse import inverse_dynamics, inverse_kinematics
-from ..solve.partition import partition
+from ...errors import LoopdynError, ModelError
+from ...solve.direct import simulate
+from ...solve.inverse import inverse_dynamics, inverse_kinematics
+from ...solve.partition import partition
 from .base import base_parameters
 from .data import Measurements, differentiate, measured_set, process
 from .regressor import Regressor
@@ -40,7 +40,7 @@ def identify(model, data, params, method: str = "wls", window: int = 21, order: 
              position_noise=None, input_noise=None, iterations: int = 3, regressor=None) -> Identification:
     """Estimate ``params`` (names, or one comma-separated string) of ``model`` from ``data``.
 
-    ``data``: :class:`~loopdyn.identify.Measurements` or a CSV path (:meth:`Measurements.from_csv`).
+    ``data``: :class:`~loopdyn.studies.identify.Measurements` or a CSV path (:meth:`Measurements.from_csv`).
     ``window``, ``order``: the Savitzky–Golay differentiator (odd number of samples, degree).
     ``independent``: the measured coordinates that fix the configuration (default: chosen among
     those measured).  ``position_noise`` {coordinate: σ} and ``input_noise`` {input: σ}: sensor
@@ -53,7 +53,7 @@ def identify(model, data, params, method: str = "wls", window: int = 21, order: 
         raise ModelError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
     unknown = [n for n in names if n not in model.parameter_names]
     if not names or (unknown and (method in ("nonlinear", "output_error") or not data.inputs)):
-        # the linear methods also take the standard inertial set (loopdyn.identify.inertial), checked there
+        # the linear methods also take the standard inertial set (loopdyn.studies.identify.inertial), checked there
         raise ModelError(f"unknown parameter{'s' * (len(unknown) > 1)} {', '.join(map(repr, unknown)) or '(none given)'}"
                          f" of {model.name!r} (parameters: {', '.join(model.parameter_names)})")
     if not data.inputs or method == "output_error":

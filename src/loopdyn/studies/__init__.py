@@ -1,5 +1,6 @@
-"""Design studies: many runs of the solvers over designs (tables of parameters), in-process
-or on Dask."""
+"""Studies: many runs of the solvers.  Design sweeps and optimisation over tables of
+parameters, in-process or on Dask (here), and parameter identification from measurements
+(:mod:`loopdyn.studies.identify`)."""
 from .designs import grid, latin_hypercube
 from .optimize import Optimum, optimize
 from .sweep import sweep

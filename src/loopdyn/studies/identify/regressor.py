@@ -11,9 +11,9 @@ from __future__ import annotations
 import numpy as np
 import sympy as sp
 
-from ..compile import generate
-from ..errors import ModelError, UnderactuatedError
-from ..solve.partition import default_independent, partition, resolve_indices
+from ...compile import generate
+from ...errors import ModelError, UnderactuatedError
+from ...solve.partition import default_independent, partition, resolve_indices
 from .inertial import standard_columns
 
 
@@ -30,7 +30,7 @@ def linear_terms(sym, names) -> tuple[sp.Matrix, sp.Matrix, list]:
     """``Y_full`` (n, n_π) and ``τ₀_full`` (n, 1) of ``M u̇ + h = Y_full π + τ₀_full`` in the symbols of
     ``sym`` and ``u̇`` symbols ``ud_<coordinate>``, and each ``π`` in the model's parameters.  Names are
     parameters of the model or standard inertial parameters (``mx__<body>`` …, of a model derived
-    from :func:`~loopdyn.identify.inertial.inertial_mechanism`).  A parameter that enters non-linearly
+    from :func:`~loopdyn.studies.identify.inertial.inertial_mechanism`).  A parameter that enters non-linearly
     (its column, or another's, still depends on it: a length, an offset) is a :class:`ModelError`
     naming it."""
     ud = sp.Matrix([sp.Symbol(f"ud_{c}", real=True) for c in sym.coordinate_names])

@@ -5,7 +5,7 @@ Speeds and accelerations come from the measured positions by a Savitzky–Golay 
 window of ``window`` samples, differentiated at its centre.  Being linear in the samples, it
 amplifies white position noise of standard deviation ``σ`` to ``σ·‖c_d‖`` for the derivative
 ``d`` (``c_d`` the filter's coefficients, :func:`noise_gains`): the weights of
-:func:`~loopdyn.identify.identify` carry that.  The rest of the configuration comes from
+:func:`~loopdyn.studies.identify.identify` carry that.  The rest of the configuration comes from
 inverse kinematics (the measured coordinates must be an independent set).
 """
 from __future__ import annotations
@@ -16,12 +16,12 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 from scipy.signal import savgol_coeffs, savgol_filter
 
-from ..errors import ModelError
-from ..io.results import read_csv
-from ..solve.assembly import assemble
-from ..solve.inverse import inverse_kinematics
-from ..solve.partition import choose_independent
-from ..trajectory import Trajectory
+from ...errors import ModelError
+from ...io.results import read_csv
+from ...solve.assembly import assemble
+from ...solve.inverse import inverse_kinematics
+from ...solve.partition import choose_independent
+from ...trajectory import Trajectory
 
 
 @dataclass(frozen=True)

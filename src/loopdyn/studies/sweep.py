@@ -2,7 +2,7 @@
 
 The task's parameter-free preparation (a trajectory's samples) is done once, here; the designs
 are cut into chunks of consecutive rows; a chunk is the unit of work, the same in-process and on
-Dask (:mod:`loopdyn.study.cluster`), so both give the same numbers to the last bit.  Per chunk:
+Dask (:mod:`loopdyn.studies.cluster`), so both give the same numbers to the last bit.  Per chunk:
 the designs' reference assemblies carried from the nominal one in one batch
 (:func:`~loopdyn.assemble_designs`), then the task per design on a model sharing the nominal
 one's compiled code (:meth:`~loopdyn.NumericModel.with_params`).  A design that
@@ -115,7 +115,7 @@ def sweep(model, designs, task, client=None, chunk=None, progress=None, **option
     :func:`latin_hypercube`); other parameters keep the model's values.  Unknown names raise
     :class:`ModelError` before any work.
     task: a name (``'inverse_dynamics'``, ``'workspace'``, ``'simulate'``) with ``options``
-    (e.g. ``trajectory='circle'``), a task object (:func:`loopdyn.study.tasks.task`) or a
+    (e.g. ``trajectory='circle'``), a task object (:func:`loopdyn.studies.tasks.task`) or a
     function ``f(model) -> {metric: value}``.
     client: None (serial, in this process), ``'local'`` (a Dask ``LocalCluster`` of one worker
     process per core, closed after), a scheduler address, or a ``distributed.Client``.  The

@@ -17,10 +17,10 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import minimize
 
-from ..errors import LoopdynError, ModelError
-from ..solve.assembly import assemble
-from ..solve.inverse import inverse_kinematics
-from ..trajectory import Trajectory
+from ...errors import LoopdynError, ModelError
+from ...solve.assembly import assemble
+from ...solve.inverse import inverse_kinematics
+from ...trajectory import Trajectory
 from .regressor import Regressor
 
 BAD = 1e12

@@ -1,4 +1,4 @@
-"""A report of an :class:`~loopdyn.identify.Identification` in a folder: the estimates (CSV), a
+"""A report of an :class:`~loopdyn.studies.identify.Identification` in a folder: the estimates (CSV), a
 Markdown summary and figures of the measured against the predicted outputs and of the residuals."""
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..plot import _finish, close, plt
+from ...plot import _finish, close, plt
 
 
 def plot_fit(fit, path=None, title: str = ""):
