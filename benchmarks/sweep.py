@@ -7,7 +7,7 @@ dynamics along its 1001-sample reference motion for 10,000 designs, four ways in
   then ``inverse_kinematics`` and ``inverse_dynamics``), timed on a subset;
 * ``loopdyn.sweep`` serial, in this process;
 * the same chunks on a plain ``concurrent.futures.ProcessPoolExecutor`` of one process per core
-  (spawned, as Dask's workers are);
+  (spawned, as Dask's workers are), with its start and again on the running pool;
 * ``loopdyn.sweep(client="local")``: a Dask ``LocalCluster`` of one worker process per core,
   started and closed inside the timing, and again on a cluster already running.
 
@@ -61,16 +61,21 @@ def single_pipeline(model, designs, samples, count):
 
 
 def pool_rows(model, designs, samples, workers):
-    """The sweep's chunks on a ProcessPoolExecutor: rows in order, and the seconds taken."""
+    """The sweep's chunks on a ProcessPoolExecutor, twice on one pool: ``(rows, seconds with the
+    pool's start, seconds on the running pool)``."""
     job = task("inverse_dynamics", trajectory="reference", samples=samples, closeness=False)
     names, values = list(BOUNDS), designs[list(BOUNDS)].to_numpy(dtype=float)
     chunks = _chunks(len(values), default_chunk(len(values)))
+    box, prepared = shipping.Shipped(model), job.prepare(model)
+    times = []
     t0 = time.perf_counter()
     with ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as pool:
-        box, prepared = shipping.Shipped(model), job.prepare(model)
-        futures = [pool.submit(run_chunk, box, job, prepared, names, values[s:e]) for s, e in chunks]
-        rows = [r for f in futures for r in f.result()]
-    return rows, time.perf_counter() - t0
+        for _ in range(2):
+            futures = [pool.submit(run_chunk, box, job, prepared, names, values[s:e]) for s, e in chunks]
+            rows = [r for f in futures for r in f.result()]
+            times.append(time.perf_counter() - t0)
+            t0 = time.perf_counter()
+    return rows, times[0], times[1]
 
 
 def rows_equal_table(rows, table) -> bool:
@@ -113,7 +118,7 @@ def main(argv=None):
     t0 = time.perf_counter()
     serial = ld.sweep(model, designs, "inverse_dynamics", **options)
     fig["serial_s"] = time.perf_counter() - t0
-    rows, fig["pool_s"] = pool_rows(model, designs, N, workers)
+    rows, fig["pool_start_s"], fig["pool_s"] = pool_rows(model, designs, N, workers)
     fig["pool_equal"] = rows_equal_table(rows, serial)
     t0 = time.perf_counter()
     dask_table = ld.sweep(model, designs, "inverse_dynamics", client="local", **options)
@@ -141,18 +146,20 @@ def report(fig):
     per = fig["serial_s"] / D
     print(f"\n2RSS+PPaP, {D} designs x {fig['samples']} samples (IK with branch tracking + ID), "
           f"{fig['workers']} cores; {fig['ok_designs']} designs ok\n")
-    print(f"{'route':44s} {'wall [s]':>9s} {'designs/s':>10s} {'vs serial':>10s} {'vs pool':>8s}  same bits")
+    print(f"{'route':48s} {'wall [s]':>9s} {'designs/s':>10s} {'vs serial':>10s} {'vs pool':>8s}  same bits")
     rows = [("single-design pipeline (hand-written loop)", fig["single_s_per_design"] * D, "-"),
             ("sweep, serial in-process", fig["serial_s"], "ref"),
-            ("ProcessPoolExecutor, same chunks", fig["pool_s"], fig["pool_equal"]),
+            ("ProcessPoolExecutor, same chunks (incl. start)", fig["pool_start_s"], fig["pool_equal"]),
+            ("ProcessPoolExecutor, running", fig["pool_s"], fig["pool_equal"]),
             ("sweep on Dask LocalCluster (incl. start)", fig["dask_local_s"], fig["dask_equal"]),
             ("sweep on a running Dask LocalCluster", fig["dask_running_s"], fig["dask_running_equal"])]
     for name, wall, same in rows:
-        print(f"{name:44s} {wall:9.2f} {D / wall:10.0f} {fig['serial_s'] / wall:10.2f} "
+        print(f"{name:48s} {wall:9.2f} {D / wall:10.0f} {fig['serial_s'] / wall:10.2f} "
               f"{fig['pool_s'] / wall:8.2f}  {same}")
     print(f"\nsweep cost per design {per * 1e3:.3f} ms against {fig['single_s_per_design'] * 1e3:.3f} ms "
           f"by hand: overhead {100 * (per / fig['single_s_per_design'] - 1):+.1f} %")
-    print(f"Dask (running cluster) against the process pool: {100 * (fig['dask_running_s'] / fig['pool_s'] - 1):+.1f} %")
+    print(f"Dask against the process pool: {100 * (fig['dask_running_s'] / fig['pool_s'] - 1):+.1f} % running, "
+          f"{100 * (fig['dask_local_s'] / fig['pool_start_s'] - 1):+.1f} % with the start of each")
     print("per worker (the model arrives compiled: no derivation):", fig["per_worker"])
 
 

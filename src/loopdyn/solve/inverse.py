@@ -98,12 +98,12 @@ def inverse_kinematics(model, trajectory, times, q_guess=None, progress=None, al
     q[0] = assemble(model, guess, fixed=ind, t=times[0])
     lib = native(model)
     if lib and model.m == model.m_h and len(ind) == lib.p:
-        code, q_n, u_n, ud_n, _, _, growth, sign = lib.inverse_kinematics(times, qi, ui, udi, ind, free, q[0],
-                                                                         cond_limit=cond_limit)
+        code, q_n, u_n, ud_n, res_n, _, growth, sign = lib.inverse_kinematics(times, qi, ui, udi, ind, free, q[0],
+                                                                             cond_limit=cond_limit)
         if code == "ok":
             flags = singular.check(model, q_n, times, ind, "the prescribed partition", cond_limit, allow_singular,
                                    (growth, sign))
-            return _kinematics(model, times, q_n, u_n, ud_n, ind, flags, allow_limits)
+            return _kinematics(model, times, q_n, u_n, ud_n, ind, flags, allow_limits, res_n)
     u, ud = np.zeros((N, model.n)), np.zeros((N, model.n))
     for k in range(N):
         if k:
@@ -122,8 +122,10 @@ def inverse_kinematics(model, trajectory, times, q_guess=None, progress=None, al
     return _kinematics(model, times, q, u, ud, ind, flags, allow_limits)
 
 
-def _kinematics(model, times, q, u, ud, ind, flags, allow_limits) -> KinematicsResult:
-    res = np.linalg.norm(model.position(q, times)[0], axis=-1) if model.m_h else np.zeros(len(times))
+def _kinematics(model, times, q, u, ud, ind, flags, allow_limits, res=None) -> KinematicsResult:
+    """``res``: |f| per sample where the compiled continuation measured it (its Newton's last)."""
+    if res is None:
+        res = np.linalg.norm(model.position(q, times)[0], axis=-1) if model.m_h else np.zeros(len(times))
     lo, hi = model.limits[:, 0], model.limits[:, 1]
     outside = _first_violation("coordinate", model.coordinate_names, model.coordinate_units, q, lo, hi, times,
                                allow_limits)

@@ -102,8 +102,10 @@ class InverseDynamics:
         times, motion, closeness, constant_Q = prepared
         kin = inverse_kinematics(model, motion, times)
         idr = inverse_dynamics(model, kin, independent=self.independent)
-        at = slice(0, 1) if constant_Q else slice(None)          # a joint actuator's Q does not move
-        Q = model.dynamics(kin.q[at], kin.u[at], kin.t[at])[2]      # (N | 1, n, k)
+        # a joint actuator's Q does not move: one state, through the scalar variant (the batched
+        # one costs 0.3 ms on a single 2RSS+PPaP state)
+        Q = (np.asarray(model.dynamics(kin.q[0], kin.u[0], float(kin.t[0]))[2])[None] if constant_Q
+             else model.dynamics(kin.q, kin.u, kin.t)[2])          # (1 | N, n, k)
         power = np.abs(idr.tau * np.einsum("ni,nij->nj", kin.u, np.broadcast_to(Q, (len(times),) + Q.shape[1:])))
         out = {}
         for j, name in enumerate(model.input_names):
