@@ -465,13 +465,11 @@ class NumericModel:
         the nominal one is carried to the new values by continuation in the parameters
         (:func:`loopdyn.solve.designs.carry`), so the new design is assembled on the same branch;
         :class:`~loopdyn.AssemblyError` when the continuation fails."""
-        if values is not None and not hasattr(values, "keys"):
-            vector = np.array(values, dtype=float)
-            if vector.shape != self._p.shape or not np.isfinite(vector).all():
-                raise ModelError(f"a parameter vector of {self.name!r} has {len(self._p)} finite entries "
-                                 f"({', '.join(self.parameter_names)}), got {values!r}")
-        else:
-            vector = self.parameter_vector({**(values or {}), **kw})
+        mapping = values is None or hasattr(values, "keys")
+        vector = self._params_array({**(values or {}), **kw} if mapping else values)
+        if vector.ndim != 1 or not np.isfinite(vector).all():
+            raise ModelError(f"a parameter vector of {self.name!r} has {len(self._p)} finite entries "
+                             f"({', '.join(self.parameter_names)}), got {values!r}")
         new = object.__new__(NumericModel)       # not copy.copy: that goes through __getstate__
         new.__dict__.update(self.__dict__)
         new._set_params(vector)

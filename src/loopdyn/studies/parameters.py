@@ -9,11 +9,9 @@ from ..solve import assemble_designs
 
 def parameter_vectors(model, names, values) -> np.ndarray:
     """(D, npar) parameter vectors: the model's values with the columns ``names`` of ``values``
-    (D, len(names)) put in."""
-    P = np.tile(model.parameter_vector(), (len(values), 1))
-    for j, name in enumerate(names):
-        P[:, model.parameter_names.index(name)] = values[:, j]
-    return P
+    (D, len(names)) put in (:meth:`~loopdyn.NumericModel.parameter_vector` per design)."""
+    P = model.parameter_vector(dict(zip(names, np.asarray(values, dtype=float).T)))
+    return np.broadcast_to(P, (len(values), P.shape[-1])).copy()
 
 
 def design_models(model, P):
