@@ -14,7 +14,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.interpolate import CubicSpline
-from scipy.signal import savgol_coeffs, savgol_filter
 
 from ...errors import ModelError
 from ...io.results import read_csv
@@ -71,6 +70,7 @@ class Measurements:
 def noise_gains(window: int, order: int, dt: float) -> np.ndarray:
     """``‖c_d‖`` for d = 0, 1, 2: the standard deviation of the smoothed value, speed and
     acceleration per unit of white position noise (units 1, 1/s, 1/s²)."""
+    from scipy.signal import savgol_coeffs        # scipy.signal costs 0.4 s: not at import loopdyn
     return np.array([np.linalg.norm(savgol_coeffs(window, order, deriv=d, delta=dt, use="dot")) for d in range(3)])
 
 
@@ -80,6 +80,7 @@ def differentiate(x, dt: float, window: int, order: int = 3):
     if window % 2 == 0 or window <= order or window > len(x):
         raise ModelError(f"Savitzky–Golay window must be odd, above the order {order} and at most {len(x)} "
                          f"samples, got {window}")
+    from scipy.signal import savgol_coeffs, savgol_filter
     d = [savgol_filter(x, window, order, deriv=k, delta=dt, mode="interp") for k in range(3)]
     c0 = savgol_coeffs(window, order, use="dot")[window // 2]
     sigma = float(np.std(x - d[0]) / np.sqrt(1.0 - c0))

@@ -4,7 +4,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.stats import t as student
 
 LEVEL = 0.95
 
@@ -39,6 +38,7 @@ class Identification:
     @property
     def interval(self) -> np.ndarray:
         """(n_θ, 2) 95 % confidence intervals (Student's t with :attr:`dof`)."""
+        from scipy.stats import t as student          # scipy.stats: not at import loopdyn
         k = student.ppf(0.5 + LEVEL / 2, max(self.dof, 1))
         return np.stack([self.estimates - k * self.std, self.estimates + k * self.std], axis=-1)
 
