@@ -5,11 +5,8 @@ from .compile import NumericModel, compile
 from .derive import ConstraintReport, SymbolicModel, derive
 from .errors import (AssemblyError, InconsistentStateError, LimitError, LoopdynError, ModelError,
                      SingularConfigurationError, UnderactuatedError)
-from .io import ExpressionError, ModelFileError, load, save
-from .identify import (BaseParameters, Excitation, Identification, Measurements, Regressor, base_parameters,
-                       excitation)
-from .identify import identify  # noqa: E402 - the function; the subpackage stays importable as loopdyn.identify.*
-from .io import from_pinocchio, load_mjcf
+from .io import ExpressionError, ModelFileError, from_pinocchio, load, load_mjcf, save
+from .io.export_c import export_c
 from .mechanism import Mechanism
 from .solve import (Approach, Dexterity, Jacobians, Singularities, SingularityReport, characteristic_length, dexterity,
                     global_conditioning_index, jacobians, singularities, singularity,
@@ -17,6 +14,9 @@ from .solve import (Approach, Dexterity, Jacobians, Singularities, SingularityRe
                     SimulationResult, reaction_forces, reactions,
                     accelerations, assemble, assemble_designs, choose_independent, initial_state, forward_dynamics, inverse_dynamics, inverse_kinematics,
                     mobility, partition, simulate, velocities, Workspace, workspace)
+from .studies import Optimum, grid, latin_hypercube, optimize, sweep, task
+from .studies.identify import (BaseParameters, Excitation, Identification, Measurements, Regressor, base_parameters,
+                               excitation, identify)
 from .trajectory import Trajectory, quintic
 from .transforms import Transform, rot, rot_x, rot_y, rot_z, trans
 
@@ -28,10 +28,10 @@ __all__ = [
     "Trajectory", "accelerations", "assemble", "assemble_designs", "forward_dynamics", "choose_independent", "inverse_dynamics",
     "inverse_kinematics", "mobility", "partition", "quintic", "simulate", "velocities",
     "LimitError", "Reactions", "reaction_forces", "reactions", "Workspace", "workspace",
-    "ExpressionError", "ModelFileError", "from_pinocchio", "load", "load_mjcf", "save",
+    "ExpressionError", "ModelFileError", "export_c", "from_pinocchio", "load", "load_mjcf", "save",
     "BaseParameters", "Excitation", "Identification", "Measurements", "Regressor", "base_parameters", "excitation",
     "identify",
     "AssemblyError", "ConstraintReport", "InconsistentStateError", "LoopdynError", "Mechanism", "ModelError", "NumericModel",
     "SingularConfigurationError", "SymbolicModel", "Transform", "UnderactuatedError", "compile",
-    "derive", "examples", "rot", "rot_x", "rot_y", "rot_z", "trans",
+    "derive", "examples", "grid", "latin_hypercube", "Optimum", "optimize", "sweep", "task", "rot", "rot_x", "rot_y", "rot_z", "trans",
 ]
