@@ -22,6 +22,7 @@ from sympy.functions.elementary.piecewise import ExprCondPair
 from sympy.logic.boolalg import BooleanAtom
 from sympy.printing.pycode import PythonCodePrinter
 
+from .derive.graphs import Differentiator, Substitution
 from .derive.model import SymbolicModel, coordinate_index
 from .errors import ModelError
 from .native.codegen import NATIVE_GROUPS, c_function, c_source
@@ -351,7 +352,9 @@ class NumericModel:
         u = [sp.Symbol(f"_u{i}") for i in range(self.n)]
         t = sp.Symbol("_t")
         p = [sp.Symbol(f"_p{i}") for i in range(len(self.params))]      # run-time arguments, never folded in
-        rename = dict(zip(model.coordinates, q)) | dict(zip(model.speeds, u)) | {model.t: t} | dict(zip(self.params, p))
+        rename = Substitution(dict(zip(model.coordinates, q)) | dict(zip(model.speeds, u)) | {model.t: t}
+                              | dict(zip(self.params, p)))      # shared by the groups: each node renamed once
+        graph = Differentiator()                                # for the free symbols, each node visited once
         self._groups: dict[str, _Group] = {}
         c_functions = {}
 
@@ -359,10 +362,10 @@ class NumericModel:
             """``mats``: (label, expression, kind) with kind 'matrix', 'vector' (a column) or 'scalar'."""
             outputs = []
             for label, mat, kind in mats:
-                e = sp.sympify(mat).xreplace(rename)
+                e = rename(sp.sympify(mat))
                 shape = {"matrix": lambda: mat.shape, "vector": lambda: (mat.shape[0],), "scalar": tuple}[kind]()
                 outputs.append((label, e, shape))
-            self._check_free(name, outputs, set(q) | set(u) | {t} | set(p))
+            self._check_free(name, outputs, set(q) | set(u) | {t} | set(p), graph.free_symbols)
             args = ({"q": q, "u": u} if with_u else {"q": q}) | {"t": [t], "p": p}
             reduced = _cse(name, outputs)
             self._groups[name] = _Group.build(name, *_python_sources(name, reduced, args), reduced.ops)
@@ -426,9 +429,9 @@ class NumericModel:
         return {s: values[str(s)] for s in model.parameters}
 
     @staticmethod
-    def _check_free(name, outputs, allowed):
+    def _check_free(name, outputs, allowed, free_symbols):
         for _, mat, _ in outputs:
-            extra = set(mat.free_symbols) - allowed
+            extra = set().union(*map(free_symbols, mat if isinstance(mat, sp.MatrixBase) else [mat])) - allowed
             if extra:
                 raise ModelError(f"{name}: symbols {sorted(map(str, extra))} have no value "
                                  "(inputs τ may not appear in loads; declare parameters)")

@@ -170,8 +170,8 @@ class Gravity(Load):
             mass = kin.sub(body.mass)
             if mass != 0:
                 vk = kin.point_partials(body.frame, body.com)
-                g -= mass * vk.T * kin.to_body(body.frame, self.vector)   # F_k = m g·v_k (eq. 14)
-                U -= mass * (self.vector.T * kin.point(body.frame, body.com))[0]
+                g -= kin.product(mass * vk.T, kin.to_body(body.frame, self.vector))   # F_k = m g·v_k (eq. 14)
+                U -= mass * kin.product(self.vector.T, kin.point(body.frame, body.com))[0]
         return g, U, sp.Integer(0)
 
     def to_data(self, text) -> dict:
@@ -1007,9 +1007,20 @@ class Mechanism:
             frame = self.frames[frame].parent
         return out[::-1]
 
-    def pose(self, frame: str) -> Transform:
-        """``N_T_frame`` as a product of the local transformations along the chain (eq. 5)."""
+    def pose(self, frame: str, start: str = BASE) -> Transform:
+        """``N_T_frame`` as a product of the local transformations along the chain (eq. 5), or
+        ``start_T_frame`` from a frame ``start`` on that chain."""
+        chain = self.chain(frame)
         T = Transform()
-        for f in self.chain(frame):
+        for f in chain[chain.index(start) + 1:] if start != BASE else chain:
             T = T * self.frames[f].transform
         return T
+
+    def relative_pose(self, frame_a: str, frame_b: str) -> Transform:
+        """``a_T_b = (K_T_a)⁻¹ K_T_b`` through the last frame ``K`` the two chains share: what the
+        chains have in common cancels before it is written (numeric placements do not cancel in
+        ``(N_T_a)⁻¹ N_T_b``)."""
+        a, b = self.chain(frame_a), self.chain(frame_b)
+        shared = [fa for fa, fb in zip(a, b) if fa == fb]
+        start = shared[-1] if shared else BASE
+        return self.pose(frame_a, start).inv() * self.pose(frame_b, start)

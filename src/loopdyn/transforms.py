@@ -60,10 +60,10 @@ class Rotation:
         return self.matrix if self.matrix is not None else _elementary_matrix(self.axis, self.angle)
 
     def apply(self, v: sp.Matrix) -> sp.Matrix:
-        """``R v`` written out per component (shorter than a matrix product for base axes)."""
-        if self.matrix is not None:
-            return self.matrix * v
-        return _elementary_matrix(self.axis, self.angle) * v
+        """``R v`` for a 3-vector, written out per component: the sums of SymPy's product without its
+        test ``0·a == 0`` of every entry (which asks ``a.is_finite`` of a whole chain's expression)."""
+        R = self.matrix if self.matrix is not None else _elementary_matrix(self.axis, self.angle)
+        return sp.Matrix([sp.Add(*[R[i, k] * v[k] for k in range(3) if R[i, k] != 0 and v[k] != 0]) for i in range(3)])
 
     def inverse(self) -> "Rotation":
         if self.matrix is not None:

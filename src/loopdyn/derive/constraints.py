@@ -20,6 +20,7 @@ import sympy as sp
 from ..errors import ModelError
 from ..mechanism import ROLES, Mechanism
 from .. import numerics
+from .graphs import Differentiator, Substitution, shared
 
 _COMPONENT_INDEX = {"x": 0, "y": 1, "z": 2}
 
@@ -41,7 +42,7 @@ def raw_rows(mech: Mechanism) -> list[Row]:
         for comp in loop.components:
             if comp.startswith("a."):           # an entry of the relative pose a_T_b (loopdyn.joints)
                 if Tab is None:
-                    Tab = Ta.inv() * Tb          # the chains' shared leading rotations cancel here
+                    Tab = mech.relative_pose(loop.frame_a, loop.frame_b)   # the shared chain cancels
                 if comp[2:] in _COMPONENT_INDEX:
                     expr = Tab.p[_COMPONENT_INDEX[comp[2:]]]
                 else:
@@ -63,7 +64,7 @@ def raw_rows(mech: Mechanism) -> list[Row]:
 def _is_zero_numerically(expr, symbols, rng, trials: int = 4) -> bool:
     if expr == 0:
         return True
-    fn = sp.lambdify(symbols, expr, "numpy")
+    fn = sp.lambdify(symbols, expr, "numpy", cse=shared)
     for _ in range(trials):
         if abs(complex(fn(*rng.uniform(-2.0, 2.0, len(symbols))))) > 1e-11:
             return False
@@ -187,11 +188,12 @@ def select_constraints(rows: list[Row], nonholonomic_rows, coords, mech: Mechani
     q_guess = np.array([c.guess for c in mech.coordinates if c.symbol not in subs], dtype=float)
     if not rows and not nonholonomic_rows:
         return [], []
-    f_exprs = sp.Matrix([r.expr for r in rows]).xreplace(values).subs(mech.t, t0) if rows else sp.zeros(0, 1)
+    at = Substitution({**values, mech.t: sp.Float(t0)})      # each distinct node once: rows share a chain
+    f_exprs = at(sp.Matrix([r.expr for r in rows])) if rows else sp.zeros(0, 1)
     if rows:
-        Phi = f_exprs.jacobian(coords)
-        f = sp.lambdify([coords], list(f_exprs), "numpy")
-        Phi_q = sp.lambdify([coords], Phi, "numpy")
+        Phi = Differentiator().jacobian(f_exprs, coords)
+        f = sp.lambdify([coords], list(f_exprs), "numpy", cse=shared)
+        Phi_q = sp.lambdify([coords], Phi, "numpy", cse=shared)
         configs = consistent_configurations(f, Phi_q, q_guess, rng)
         if not configs:
             raise ModelError(

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import sympy as sp
 
+from .graphs import product
 from .kinematics import Kinematics, _cross
 
 
@@ -46,12 +47,14 @@ def inertia_terms(kin: Kinematics):
         if mass != 0:
             v = kin.point_velocity(body.frame, body.com)
             vk = kin.point_partials(body.frame, body.com)
-            M += mass * vk.T * vk                                    # R* = -m a, u̇ part (eq. 16)
-            gstar += mass * vk.T * kin.acceleration_bias(v, w)
+            mvk = mass * vk.T
+            M += product(mvk, vk)                                    # R* = -m a, u̇ part (eq. 16)
+            gstar += product(mvk, kin.acceleration_bias(v, w))
         if I != sp.zeros(3, 3):
             wk = kin.partials(w)
-            M += wk.T * I * wk                                       # T* = -α·I - ω×I·ω (eq. 16-17)
-            gstar += wk.T * (I * kin.rate_vector(w) + _cross(w, I * w))
+            wkI = product(wk.T, I)
+            M += product(wkI, wk)                                    # T* = -α·I - ω×I·ω (eq. 16-17)
+            gstar += product(wk.T, product(I, kin.rate_vector(w)) + _cross(w, product(I, w)))
     for load in kin.mech.loads:                                      # rotor inertias (armature)
         if hasattr(load, "inertia"):
             dM, dg = load.inertia(kin)

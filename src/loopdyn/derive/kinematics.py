@@ -11,6 +11,7 @@ import sympy as sp
 
 from ..mechanism import BASE, Mechanism
 from ..transforms import Transform
+from .graphs import Differentiator, product
 
 
 def _cross(a: sp.Matrix, b: sp.Matrix) -> sp.Matrix:
@@ -31,6 +32,7 @@ class Kinematics:
         self._pose: dict[str, Transform] = {BASE: Transform()}
         self._twist: dict[str, tuple] = {}
         self._point_partials: dict[tuple, sp.Matrix] = {}
+        self.graph = Differentiator()          # the chain's expressions share sub-expressions: each once
 
     def sub(self, expr):
         """``expr`` (expression, matrix or transform) with the eliminated coordinates replaced."""
@@ -44,20 +46,26 @@ class Kinematics:
     # -- differentiation along motions ---------------------------------------------------
     def rate(self, expr) -> sp.Expr:
         """``d/dt`` of a function of ``(q, t)`` (or of ``(q, u, t)`` with ``u`` held fixed)."""
-        expr = sp.sympify(expr)
-        return sum((sp.diff(expr, qj) * qdj for qj, qdj in zip(self.q, self.qdot) if qj in expr.free_symbols),
-                   sp.Integer(0)) + sp.diff(expr, self.t)
+        expr, d = sp.sympify(expr), self.graph.d
+        free = self.graph.free_symbols(expr)
+        return sum((d(expr, qj) * qdj for qj, qdj in zip(self.q, self.qdot) if qj in free),
+                   sp.Integer(0)) + d(expr, self.t)
 
     def rate_vector(self, vec: sp.Matrix) -> sp.Matrix:
         return vec.applyfunc(self.rate)
 
+    @staticmethod
+    def product(A: sp.Matrix, B: sp.Matrix) -> sp.Matrix:
+        """``A B`` of expression matrices (:func:`loopdyn.derive.graphs.product`, for the loads)."""
+        return product(A, B)
+
     def partials(self, vec: sp.Matrix) -> sp.Matrix:
         """Columns are the partial velocities ``∂v/∂u_k`` (eq. 13): shape (len(vec), n)."""
-        return vec.jacobian(self.u)
+        return self.graph.jacobian(vec, self.u)
 
     def gradient_in_u(self, expr) -> sp.Matrix:
         """``(∂g/∂q) V`` as a row: how a joint variable's rate depends on each speed."""
-        return sp.Matrix([[sp.diff(expr, qj) for qj in self.q]]) * self.V
+        return self.product(sp.Matrix([[self.graph.d(expr, qj) for qj in self.q]]), self.V)
 
     # -- frames ---------------------------------------------------------------------------
     def pose(self, frame: str) -> Transform:
@@ -133,7 +141,7 @@ class Kinematics:
         """
         def one(fr, pt):
             partial = self.partials(self.point_velocity(fr, pt) if pt is not None else self.omega(fr))
-            return (self.to_body(fr, vector_base).T * partial).T
+            return self.product(self.to_body(fr, vector_base).T, partial).T
         col = one(frame, point)
         if reaction is not None:
             col -= one(reaction, reaction_point if point is not None else None)

@@ -263,12 +263,12 @@ def derive(mech: Mechanism, seed: int = 0, progress=None) -> "SymbolicModel":
     V, wk = _speed_definition(mech, q, subs)
     kin = Kinematics(mech, q, u, V, wk, all_subs)
     f = sp.Matrix([r.expr for r in hol]) if hol else sp.zeros(0, 1)
-    Phi_q = f.jacobian(q) if hol else sp.zeros(0, len(q))
+    Phi_q = kin.graph.jacobian(f, q) if hol else sp.zeros(0, len(q))
     A = sp.Matrix([[coef.get(qj, 0) for qj in q] for _, coef, _ in nh]) if nh else sp.zeros(0, len(q))
     b = sp.Matrix([rhs for _, _, rhs in nh]) if nh else sp.zeros(0, 1)
-    J = sp.Matrix.vstack(Phi_q * V, A * V)                       # eq. (10)
-    w = sp.Matrix.vstack(Phi_q * wk + f.diff(mech.t), A * wk + b)
-    bias = kin.rate_vector(J * sp.Matrix(u) + w)                 # J̇u + ẇ
+    J = sp.Matrix.vstack(kin.product(Phi_q, V), A * V)           # eq. (10)
+    w = sp.Matrix.vstack(kin.product(Phi_q, wk) + kin.graph.jacobian(f, [mech.t]), A * wk + b)
+    bias = kin.rate_vector(kin.product(J, sp.Matrix(u)) + w)     # J̇u + ẇ
     timings["kinematics"] = time.perf_counter() - timings["constraints"] - t0
 
     say("Kane's equations: M, h, Q (eq. 13-17)")
