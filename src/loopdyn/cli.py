@@ -1,7 +1,7 @@
 """The ``loopdyn`` command.
 
-Every subcommand that takes a MODEL accepts a model file (``.yaml``) or the name of a
-built-in example (``loopdyn examples``).  Exit codes: 0 success, 2 bad input (a message,
+Every subcommand that takes a MODEL accepts a model file (``.yaml``), an MJCF (``.xml``) or URDF
+(``.urdf``) file (read by Pinocchio's parsers) or the name of a built-in example (``loopdyn examples``).  Exit codes: 0 success, 2 bad input (a message,
 no traceback, nothing written), 1 a failure of the run itself (assembly, singularity).
 Arguments and output paths are checked before any work; a run asks at most
 ``MAX_SAMPLES`` output samples (duration / dt).  This module only parses and prints.
@@ -54,13 +54,18 @@ class _Console:
 
 # -- inputs --------------------------------------------------------------------------------
 
-def _mechanism(spec: str):
+def _mechanism(spec: str, fix_base: bool = False):
+    """A model file, an MJCF (``.xml``) or URDF (``.urdf``) file read by Pinocchio's parsers (a free
+    root joint held at its placement with ``fix_base``), or a built-in example."""
     from . import examples
     from .io import load
     path = Path(spec)
-    if path.suffix.lower() == ".xml":              # MJCF, through Pinocchio's parser
+    if path.suffix.lower() == ".xml":
         from .io import load_mjcf
-        return load_mjcf(path)
+        return load_mjcf(path, fix_base=fix_base)
+    if path.suffix.lower() == ".urdf":
+        from .io import load_urdf
+        return load_urdf(path)
     if path.suffix in (".yaml", ".yml") or path.exists():
         try:
             return load(path)
@@ -81,7 +86,7 @@ def _numeric(console, mech):
 
 
 def _model(args, console):
-    mech = _mechanism(args.model)
+    mech = _mechanism(args.model, getattr(args, "fix_base", False))
     return mech, _numeric(console, mech)
 
 
@@ -265,9 +270,9 @@ def cmd_info(args) -> int:
 
 
 def cmd_convert(args) -> int:
-    """A model (MJCF or YAML) written as a loopdyn model file; nothing is derived."""
+    """A model (MJCF, URDF or YAML) written as a loopdyn model file; nothing is derived."""
     from .io import save
-    mech = _mechanism(args.model)
+    mech = _mechanism(args.model, args.fix_base)
     save(mech, args.output)
     print(f"{args.output}: {mech.name}, {len(mech.coordinates)} coordinates, {len(mech.loops)} loops")
     return 0
@@ -875,7 +880,8 @@ def _sub(sub, name, fn, help_, example, model=True):
     p = sub.add_parser(name, help=help_.replace("%", "%%"), description=help_, epilog=f"example:\n  {example}",
                        formatter_class=argparse.RawDescriptionHelpFormatter)
     if model:
-        p.add_argument("model", help="a model file (.yaml), an MJCF file (.xml) or a built-in example name")
+        p.add_argument("model", help="a model file (.yaml), an MJCF (.xml) or URDF (.urdf) file or a built-in example "
+                       "name")
     p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     p.set_defaults(func=fn)
     return p
@@ -913,11 +919,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--version", action="version", version=f"loopdyn {__version__}")
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
     _sub(sub, "examples", cmd_examples, "list the built-in examples", "loopdyn examples", model=False)
-    _sub(sub, "info", cmd_info, "coordinates, constraints, dof of the system and the end-effector",
-         "loopdyn info slider_crank")
-    c = _sub(sub, "convert", cmd_convert, "write a model (an MJCF .xml or a model file) as a loopdyn model file",
-             "loopdyn convert robot.xml model.yaml")
+    i = _sub(sub, "info", cmd_info, "coordinates, constraints, dof of the system and the end-effector",
+             "loopdyn info slider_crank")
+    c = _sub(sub, "convert", cmd_convert, "write a model (MJCF .xml, URDF .urdf or a model file) as a loopdyn "
+             "model file", "loopdyn convert robot.xml model.yaml")
     c.add_argument("output", help="the model file to write (.yaml)")
+    for p_ in (i, c):
+        p_.add_argument("--fix-base", action="store_true",
+                        help="MJCF: hold a free root joint (a floating base) at its placement")
     e = _sub(sub, "equations", cmd_equations, "print f, J, M, h, Q and B (eq. 12) as text or LaTeX",
              "loopdyn equations slider_crank --only J,B --independent q1,q2 --latex")
     e.add_argument("--only", help="comma-separated subset of f,J,w,bias,M,h,Q,B")

@@ -356,6 +356,35 @@ class JointDamper(Load):
 
 
 @dataclass(frozen=True)
+class RotaryDamper(Load):
+    """Viscous friction on the rotation of ``frame`` relative to its parent (a ball joint's):
+    torque ``-c ω_rel`` [N m] on the frame and its reaction on the parent, ``c`` [N m s/rad]."""
+
+    name: str
+    frame: str
+    damping: sp.Expr
+    KIND: ClassVar[str] = "rotary_damper"
+    REQUIRED: ClassVar[tuple] = ("frame", "damping")
+    OPTIONAL: ClassVar[tuple] = ("name",)
+
+    def generalised(self, kin) -> tuple:
+        w, c = kin.relative_omega(self.frame), kin.sub(self.damping)
+        return c * kin.product(kin.partials(w).T, w), sp.Integer(0), c * kin.product(w.T, w)[0]
+
+    def to_data(self, text) -> dict:
+        return {"name": self.name, "frame": self.frame, "damping": text(self.damping)}
+
+    @classmethod
+    def from_data(cls, spec, read):
+        frame = read.name("frame")
+        return cls(read.name("name", f"damper_{frame}"), frame, read.expr("damping"))
+
+    def check(self, mech):
+        mech._need_frame(self.frame, "rotary damper: frame")
+        mech._check_symbols([self.damping], f"rotary damper {self.name}")
+
+
+@dataclass(frozen=True)
 class Armature(Load):
     """Rotor inertia on a joint variable ``g(q, t)`` [kg m² or kg]: kinetic energy ``½ a ġ²``.
 
@@ -913,6 +942,13 @@ class Mechanism:
         """Viscous friction [N s/m or N m s/rad] on the rate of a joint variable ``g(q)``."""
         g, c = _scalar(variable, "joint damper"), _scalar(damping, "joint damper")
         self.add_load(JointDamper(name or f"damper_{g}", g, c))
+
+    @_edits
+    def rotary_damper(self, frame: str, damping, name: str | None = None) -> None:
+        """Viscous friction [N m s/rad] on the rotation of ``frame`` relative to its parent (a ball
+        joint's): torque ``-c ω_rel`` on the frame, its reaction on the parent."""
+        self._need_frame(frame, "rotary damper: frame")
+        self.add_load(RotaryDamper(name or f"damper_{frame}", frame, _scalar(damping, "rotary damper")))
 
     @_edits
     def armature(self, variable, inertia, name: str | None = None) -> None:

@@ -106,6 +106,13 @@ class Kinematics:
             self._twist[frame] = (v, w)
         return self._twist[frame]
 
+    def relative_omega(self, frame: str) -> sp.Matrix:
+        """Angular velocity of ``frame`` relative to its parent, in the frame's components."""
+        w = sp.zeros(3, 1)
+        for r in self.local_transform(frame).rotations:
+            w = r.inverse().apply(w) + self._factor_rate(r)
+        return w
+
     def omega(self, frame: str) -> sp.Matrix:
         """Angular velocity of ``frame`` in the base, body components."""
         return self.twist(frame)[1]
