@@ -55,3 +55,47 @@ def closed_loop_inputs(lhs, Q, Jc) -> np.ndarray:
     x = np.linalg.lstsq(A, lhs, rcond=None)[0]
     assert abs(A @ x - lhs).max() < 1e-9 * max(1.0, abs(lhs).max())
     return x[:Q.shape[1]]
+
+
+def mujoco_state(mj, q, u, held=False):
+    """MuJoCo's ``qpos``, ``qvel`` for loopdyn's ``q``, ``u`` (coordinates in MuJoCo's joint order),
+    the map ``S`` (``qvel = S u``), ``Ṡ u`` and the dof indices loopdyn has (``held``: the free root
+    joint is held at the origin, at rest, and has no coordinates).  A free joint's linear speed is
+    in the world frame, its angular one and a ball's in the body frame."""
+    import mujoco
+    qpos, qvel, iv = mj.qpos0.copy(), np.zeros(mj.nv), []
+    n = len(q)
+    S, Sd, k = np.eye(n), np.zeros(n), 0
+    for j in range(mj.njnt):
+        kind, qa, va = int(mj.jnt_type[j]), mj.jnt_qposadr[j], mj.jnt_dofadr[j]
+        if kind == 0 and held:
+            qpos[qa:qa + 7] = [0, 0, 0, 1, 0, 0, 0]
+            continue
+        if kind in (0, 1):
+            lin = 3 if kind == 0 else 0
+            qpos[qa:qa + lin] = q[k:k + lin]
+            ang = q[k + lin:k + lin + 3]
+            quat = np.zeros(4)
+            mujoco.mju_mat2Quat(quat, np.asarray(R_ZYX(ang), dtype=float).ravel())
+            qpos[qa + lin:qa + lin + 4] = quat
+            S[k + lin:k + lin + 3, k + lin:k + lin + 3] = E_ZYX(ang)
+            Sd[k + lin:k + lin + 3] = np.ravel(EDOT_ZYX(ang, u[k + lin:k + lin + 3]))
+            width = lin + 3
+        else:
+            qpos[qa], width = q[k], 1
+        iv += range(va, va + width)
+        k += width
+    iv = np.array(iv, dtype=int)
+    qvel[iv] = S @ u
+    return qpos, qvel, S, Sd, iv
+
+
+def mujoco_dynamics(mj, qpos, qvel):
+    """MuJoCo's mass matrix (nv, nv), bias ``C(q, v) v + g`` and passive (spring + damper) forces."""
+    import mujoco
+    d = mujoco.MjData(mj)
+    d.qpos[:], d.qvel[:] = qpos, qvel
+    mujoco.mj_forward(mj, d)
+    M = np.zeros((mj.nv, mj.nv))
+    mujoco.mj_fullM(mj, d, M)
+    return M, d.qfrc_bias.copy(), d.qfrc_spring + d.qfrc_damper, d

@@ -21,7 +21,8 @@ import pytest
 import loopdyn as ld
 from loopdyn.cache import cached_model
 
-from import_reference import E_ZYX, EDOT_ZYX, R_ZYX, closed_loop_inputs, closure_jacobian, quaternion_xyzw, symmetric
+from import_reference import (E_ZYX, EDOT_ZYX, R_ZYX, closed_loop_inputs, closure_jacobian, mujoco_dynamics, mujoco_state,
+                              quaternion_xyzw, symmetric)
 
 pin = pytest.importorskip("pinocchio")   # in the test extra: never skipped in CI
 CASSIE = Path(__file__).parent / "data" / "cassie" / "cassie.xml"
@@ -148,6 +149,28 @@ def test_pinned_dynamics_equal_pinocchio(pinned):
     worst = compare(pinned[1])
     assert worst["M"] < 1e-9 and worst["h"] < 1e-9 and worst["tau"] < 1e-9, worst
     assert worst["Jc u"] < 1e-10, worst
+
+
+def test_pinned_dynamics_equal_mujoco(pinned):
+    """The same model against MuJoCo as a second engine: ``mj_fullM`` and ``qfrc_bias - qfrc_damper``
+    of MuJoCo's compiled Cassie without what Pinocchio's parser does not read (joint stiffness, the
+    achilles rods' damping), and MuJoCo's equality residuals at the configurations loopdyn assembles."""
+    mujoco = pytest.importorskip("mujoco")
+    mj = ld.io.mujoco_model.compiled(CASSIE)
+    mj.jnt_stiffness[:] = 0
+    for j in np.flatnonzero(mj.jnt_type == mujoco.mjtJoint.mjJNT_BALL):
+        mj.dof_damping[mj.jnt_dofadr[j]:mj.jnt_dofadr[j] + 3] = 0
+    model = pinned[1]
+    worst = {"M": 0.0, "h": 0.0, "equality": 0.0}
+    for q, u, _ in _consistent_states(model, np.random.default_rng(11), 3):
+        qpos, qvel, S, Sd, iv = mujoco_state(mj, q, u, held=True)
+        Mm, bias, passive, d = mujoco_dynamics(mj, qpos, qvel)
+        Mm = Mm[np.ix_(iv, iv)]
+        M, h = model.dynamics(q, u)[:2]
+        worst["M"] = max(worst["M"], abs(M - S.T @ Mm @ S).max())
+        worst["h"] = max(worst["h"], abs(h - S.T @ (Mm @ Sd + bias[iv] - passive[iv])).max())
+        worst["equality"] = max(worst["equality"], abs(d.efc_pos[d.efc_type == mujoco.mjtConstraint.mjCNSTR_EQUALITY]).max())
+    assert worst["M"] < 1e-9 and worst["h"] < 1e-9 and worst["equality"] < 1e-10, worst
 
 
 def test_convert_writes_the_same_description(pinned, tmp_path):

@@ -5,7 +5,8 @@ from .compile import NumericModel, compile
 from .derive import ConstraintReport, SymbolicModel, derive
 from .errors import (AssemblyError, InconsistentStateError, LimitError, LoopdynError, ModelError,
                      SingularConfigurationError, UnderactuatedError)
-from .io import ExpressionError, ModelFileError, from_pinocchio, load, load_mjcf, load_urdf, save
+from .io import (ExpressionError, ModelFileError, from_mujoco, from_pinocchio, load, load_mjcf, load_urdf, save,
+                 save_mjcf)
 from .io.export_c import export_c
 from .mechanism import Mechanism
 from .solve import (Approach, Dexterity, Jacobians, Singularities, SingularityReport, characteristic_length, dexterity,
@@ -28,7 +29,7 @@ __all__ = [
     "Trajectory", "accelerations", "assemble", "assemble_designs", "forward_dynamics", "choose_independent", "inverse_dynamics",
     "inverse_kinematics", "mobility", "partition", "quintic", "simulate", "velocities",
     "LimitError", "Reactions", "reaction_forces", "reactions", "Workspace", "workspace",
-    "ExpressionError", "ModelFileError", "export_c", "from_pinocchio", "load", "load_mjcf", "load_urdf", "save",
+    "ExpressionError", "ModelFileError", "export_c", "from_mujoco", "from_pinocchio", "load", "load_mjcf", "load_urdf", "save", "save_mjcf",
     "BaseParameters", "Excitation", "Identification", "Measurements", "Regressor", "base_parameters", "excitation",
     "identify",
     "AssemblyError", "ConstraintReport", "InconsistentStateError", "LoopdynError", "Mechanism", "ModelError", "NumericModel",
