@@ -200,3 +200,28 @@ def test_actuators_false_leaves_them_out(tmp_path):
     path = tmp_path / "servo.xml"
     path.write_text(REFUSED["servo"][0])
     assert not ld.from_mujoco(path, actuators=False).actuators
+
+
+@pytest.mark.parametrize("name", ["five_bar", "rssr"])
+def test_saved_mjcf_compiles_with_loopdyns_dynamics(name, tmp_path):
+    """``save_mjcf``: MuJoCo compiles the file; at tree states its ``M`` and bias, mapped by the
+    joints' linear map ``qpos = A q``, equal loopdyn's; at the keyframe (an assembled ``q``) its
+    equality residuals are rounding."""
+    mech = ld.examples.five_bar() if name == "five_bar" else ld.load_mjcf(DATA / "rssr.xml")
+    model = ld.compile(ld.derive(mech))
+    q0 = ld.assemble(model)
+    path = ld.save_mjcf(mech, tmp_path / f"{name}.xml", q=q0)
+    mj = mujoco.MjModel.from_xml_path(str(path))
+    assert mj.neq == len(mech.loops) and mj.nkey == 1
+    A = ld.io.mujoco_model.joint_map(mech)
+    assert A.shape == (mj.nv, model.n)
+    rng = np.random.default_rng(9)
+    worst = 0.0
+    for _ in range(4):
+        q, u = model.guess + rng.normal(size=model.n), rng.normal(size=model.n)
+        Mm, bias, passive, _ = mujoco_dynamics(mj, A @ q, A @ u)
+        M, h = model.dynamics(q, u)[:2]
+        worst = max(worst, abs(M - A.T @ Mm @ A).max(), abs(h - A.T @ (bias - passive)).max())
+    assert worst < 1e-12, worst                 # boundmass 1e-14 kg on the massless frames: ~1e-15
+    d = mujoco_dynamics(mj, mj.key_qpos[0], np.zeros(mj.nv))[3]
+    assert abs(d.efc_pos[d.efc_type == mujoco.mjtConstraint.mjCNSTR_EQUALITY]).max() < 1e-12

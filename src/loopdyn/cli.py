@@ -270,10 +270,11 @@ def cmd_info(args) -> int:
 
 
 def cmd_convert(args) -> int:
-    """A model (MJCF, URDF or YAML) written as a loopdyn model file; nothing is derived."""
-    from .io import save
+    """A model (MJCF, URDF or YAML) written as a loopdyn model file, or as MJCF for MuJoCo's viewer
+    when the output ends in .xml; nothing is derived."""
+    from .io import save, save_mjcf
     mech = _mechanism(args.model, args.fix_base)
-    save(mech, args.output)
+    (save_mjcf if Path(args.output).suffix.lower() == ".xml" else save)(mech, args.output)
     print(f"{args.output}: {mech.name}, {len(mech.coordinates)} coordinates, {len(mech.loops)} loops")
     return 0
 
@@ -923,7 +924,7 @@ def build_parser() -> argparse.ArgumentParser:
              "loopdyn info slider_crank")
     c = _sub(sub, "convert", cmd_convert, "write a model (MJCF .xml, URDF .urdf or a model file) as a loopdyn "
              "model file", "loopdyn convert robot.xml model.yaml")
-    c.add_argument("output", help="the model file to write (.yaml)")
+    c.add_argument("output", help="the model file to write (.yaml), or MJCF for MuJoCo's viewer (.xml)")
     for p_ in (i, c):
         p_.add_argument("--fix-base", action="store_true",
                         help="MJCF: hold a free root joint (a floating base) at its placement")

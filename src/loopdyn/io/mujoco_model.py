@@ -307,5 +307,247 @@ def from_mujoco(path, *, fix_base: bool = False, exclude=(), actuators: bool = T
     return m
 
 
-def save_mjcf(mechanism: Mechanism, path) -> Path:
-    raise NotImplementedError
+# -- writing ---------------------------------------------------------------------------------
+
+def _text(values) -> str:
+    return " ".join(repr(float(v)) for v in np.ravel(values))
+
+
+def _quaternion(R) -> list:
+    """(w, x, y, z) of a rotation matrix (Shepperd's method)."""
+    R = np.asarray(R, dtype=float)
+    k = int(np.argmax([np.trace(R), R[0, 0], R[1, 1], R[2, 2]]))
+    if k == 0:
+        w = np.sqrt(1 + np.trace(R)) / 2
+        q = [w, (R[2, 1] - R[1, 2]) / (4 * w), (R[0, 2] - R[2, 0]) / (4 * w), (R[1, 0] - R[0, 1]) / (4 * w)]
+    else:
+        i, j, l = k - 1, k % 3, (k + 1) % 3
+        r = np.sqrt(1 + R[i, i] - R[j, j] - R[l, l]) / 2
+        v = np.zeros(3)
+        v[i], v[j], v[l] = r, (R[j, i] + R[i, j]) / (4 * r), (R[l, i] + R[i, l]) / (4 * r)
+        q = [(R[l, j] - R[j, l]) / (4 * r), *v]
+    return list(np.asarray(q) * (1 if q[0] >= 0 else -1))
+
+
+def _rotation(axis, angle: float) -> np.ndarray:
+    a = np.asarray(axis, dtype=float) / np.linalg.norm(np.asarray(axis, dtype=float))
+    K = np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
+    return np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * K @ K
+
+
+class _Frames:
+    """Each frame as a MuJoCo body: ``parent_T_frame = trans(c + P q) Π rot(a_i, θ_i + g_i·q)`` (constant
+    factors between) is a body at ``c`` with a slide along each column of ``P`` and a hinge about each
+    turned axis (qpos ``g_i·q``), the frame itself the body turned by the constant rotation ``C``
+    left after the hinges.  ``A`` (MuJoCo's dofs × n) maps loopdyn's coordinates to ``qpos``."""
+
+    def __init__(self, mech: Mechanism):
+        self.mech, self.q = mech, [c.symbol for c in mech.coordinates]
+        self.values = {p.symbol: sp.Float(p.value) for p in mech.parameters}
+        self.C = {BASE: np.eye(3)}              # frame -> C
+        self.rows, self.joints = [], []         # A's rows; (frame, name, kind, axis) per MuJoCo joint
+        self.pos = {}
+
+    def constant(self, expr, what: str) -> np.ndarray:
+        e = sp.Matrix(expr).xreplace(self.values)
+        if e.free_symbols:
+            raise ModelError(f"{what} depends on {', '.join(sorted(map(str, e.free_symbols)))}: save_mjcf writes frames "
+                             "whose translation is affine in the coordinates and whose rotations turn about fixed "
+                             "axes by affine angles (slides and hinges)")
+        return np.array(e.evalf(), dtype=float).reshape(e.shape)
+
+    def add(self, name: str) -> None:
+        frame = self.mech.frames[name]
+        T, what = frame.transform.subs(self.values), f"frame {name!r}"
+        if self.mech.t in T.free_symbols:
+            raise ModelError(f"{what}: a transform that moves with time is not written")
+        Cp = self.C[frame.parent]
+        p0 = self.constant(T.p.xreplace({q: 0 for q in self.q}), f"{what}: translation")
+        P = Cp @ self.constant(T.p.jacobian(self.q), f"{what}: translation")
+        self.pos[name] = Cp @ p0.ravel()
+        for j in np.flatnonzero(np.abs(P).max(axis=0) > 0):
+            length = np.linalg.norm(P[:, j])
+            self.joint(name, "slide", P[:, j] / length, np.eye(len(self.q))[j] * length)
+        C = Cp
+        for f in T.rotations:
+            if f.matrix is not None:
+                C = C @ self.constant(f.matrix, f"{what}: rotation")
+                continue
+            axis = np.array(f.axis, dtype=float)
+            g = self.constant(sp.Matrix([f.angle]).jacobian(self.q), f"{what}: angle").ravel()
+            C = C @ _rotation(axis, float(self.constant(sp.Matrix([f.angle.xreplace({q: 0 for q in self.q})]),
+                                                        f"{what}: angle")[0, 0]))
+            if np.any(g):
+                self.joint(name, "hinge", C @ axis, g)
+        self.C[name] = C
+
+    def joint(self, frame: str, kind: str, axis, row) -> None:
+        """A MuJoCo joint named after its coordinate when its qpos is that coordinate, else after the frame."""
+        row = np.asarray(row, dtype=float)
+        used = {j[1] for j in self.joints}
+        k = np.flatnonzero(row)
+        name = str(self.q[k[0]]) if len(k) == 1 and row[k[0]] == 1 else ""
+        if not name or name in used:
+            name = f"{frame}_{kind}{sum(1 for j in self.joints if j[0] == frame)}"
+        self.joints.append((frame, name, kind, axis))
+        self.rows.append(row)
+
+    @property
+    def A(self) -> np.ndarray:
+        return np.array(self.rows).reshape(len(self.rows), len(self.q))
+
+
+def _merged_inertial(mech, frames: _Frames, name: str, values):
+    """One inertial for the bodies on frame ``name`` (mass, centre, central inertia in the MuJoCo
+    body's components), or None."""
+    parts = []
+    for b in mech.bodies:
+        if b.frame == name:
+            what = f"body {b.name!r}"
+            m = float(frames.constant(sp.Matrix([b.mass]), what)[0, 0])
+            c = frames.C[name] @ frames.constant(b.com, what).ravel()
+            I = frames.C[name] @ frames.constant(b.inertia, what) @ frames.C[name].T
+            parts.append((m, c, I))
+    mass = sum(p[0] for p in parts)
+    if not parts or mass == 0:
+        return None
+    c = sum(p[0] * p[1] for p in parts) / mass
+    I = sum(p[2] + p[0] * ((p[1] - c) @ (p[1] - c) * np.eye(3) - np.outer(p[1] - c, p[1] - c)) for p in parts)
+    return mass, c, I
+
+
+def _equality_kind(loop) -> str:
+    """'connect' for a loop closing a position, 'weld' for one closing the pose; others refused."""
+    rotations = {c.replace("a.", "") for c in loop.components if "R" in c}
+    if not rotations:
+        return "connect"
+    relative = {c[3:] for c in loop.components if c.startswith("a.R")}
+    pairs = all({f"{i}{j}", f"{j}{i}"} & relative for i, j in ("01", "02", "12"))
+    if loop.joint == "fixed" or pairs or len(rotations) == 9:
+        return "weld"
+    raise ModelError(f"loop {loop.name!r}: MuJoCo's equalities close a position (connect) or a pose (weld); rows "
+                     f"{', '.join(loop.components)} close neither and are not written")
+
+
+def save_mjcf(mechanism: Mechanism, path, q=None) -> Path:
+    """Write ``mechanism`` as an MJCF file for MuJoCo's viewer (``python -m mujoco.viewer
+    --mjcf=path``); returns the path.
+
+    Each frame is a body (named after it) with a slide per coordinate its translation moves along
+    and a hinge per rotation its coordinates turn (a joint's ``qpos`` is that translation or
+    angle, a linear combination of loopdyn's coordinates); bodies on a frame are one inertial;
+    loops are ``connect`` (position) or ``weld`` (pose) equalities between sites at their frames;
+    gravity, and the rotors, dampers, springs and joint inputs on a coordinate that is one joint's
+    ``qpos``, are written, other loads and constraints listed in a comment.  The keyframe
+    ``guess`` is ``q`` (default: the coordinates' guesses).  Parameters take their values.
+    Thin capsules between the frames' origins show the links (no mass, no contacts).
+    """
+    import xml.etree.ElementTree as ET
+    mech, path = mechanism, Path(path)
+    if mech.constraints or mech.nonholonomic:
+        raise ModelError(f"mechanism {mech.name!r}: constraints other than loops ({', '.join(c.name for c in [*mech.constraints, *mech.nonholonomic])}) "
+                         "have no MJCF form here")
+    frames = _Frames(mech)
+    for name in mech.frames:
+        frames.add(name)
+    kinds = [_equality_kind(lp) for lp in mech.loops]
+    A = frames.A
+    root = ET.Element("mujoco", model=mech.name)
+    ET.SubElement(root, "compiler", angle="radian", inertiafromgeom="false", boundmass="1e-14", boundinertia="1e-14")
+    left_out, joint_of = [], _joint_of_coordinate(A, frames.joints)
+    gravity = [ld for ld in mech.loads if type(ld).__name__ == "Gravity"]
+    ET.SubElement(root, "option", gravity=_text(frames.constant(gravity[0].vector, "gravity").ravel() if gravity
+                                                 else np.zeros(3)))
+    scale = max([np.linalg.norm(p) for p in frames.pos.values()] + [0.1]) / 60
+    elements = {BASE: ET.SubElement(root, "worldbody")}
+    attrs = {name: {} for _, name, _, _ in frames.joints}
+    _joint_loads(mech, frames, joint_of, attrs, left_out)
+    for name, frame in mech.frames.items():
+        parent = elements[frame.parent]
+        if np.any(frames.pos[name]):
+            ET.SubElement(parent, "geom", type="capsule", size=repr(float(scale)), fromto=_text(np.r_[np.zeros(3), frames.pos[name]]),
+                          contype="0", conaffinity="0", rgba="0.4 0.6 0.8 1")
+        body = elements[name] = ET.SubElement(parent, "body", name=name, pos=_text(frames.pos[name]))
+        inertial = _merged_inertial(mech, frames, name, frames.values)
+        if inertial is not None:
+            m, c, I = inertial
+            ET.SubElement(body, "inertial", pos=_text(c), mass=repr(m),
+                          fullinertia=_text([I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2]]))
+        for fr, jname, kind, axis in frames.joints:
+            if fr == name:
+                ET.SubElement(body, "joint", name=jname, type=kind, axis=_text(axis), **attrs[jname])
+        ET.SubElement(body, "geom", type="sphere", size=repr(float(2 * scale)), contype="0", conaffinity="0",
+                      rgba="0.8 0.5 0.3 1")
+    for lp in mech.loops:
+        for f in (lp.frame_a, lp.frame_b):
+            if elements[f].find(f"site[@name='{f}_site']") is None:
+                ET.SubElement(elements[f], "site", name=f"{f}_site", quat=_text(_quaternion(frames.C[f])))
+    if mech.loops:
+        eq = ET.SubElement(root, "equality")
+        for lp, kind in zip(mech.loops, kinds):
+            ET.SubElement(eq, kind, name=lp.name, site1=f"{lp.frame_a}_site", site2=f"{lp.frame_b}_site")
+    _motors_out(mech, joint_of, root, left_out)
+    qv = np.array([c.guess for c in mech.coordinates], dtype=float) if q is None else np.asarray(q, dtype=float)
+    if len(A):
+        ET.SubElement(ET.SubElement(root, "keyframe"), "key", name="guess", qpos=_text(A @ qv))
+    if left_out:
+        root.insert(0, ET.Comment(" not written (no one-joint form): " + "; ".join(left_out) + " "))
+    ET.indent(root)
+    path.write_text(ET.tostring(root, encoding="unicode") + "\n")
+    return path
+
+
+def joint_map(mechanism: Mechanism) -> np.ndarray:
+    """``A`` (MuJoCo's dofs × n): the ``qpos`` of the joints :func:`save_mjcf` writes, ``A q``."""
+    frames = _Frames(mechanism)
+    for name in mechanism.frames:
+        frames.add(name)
+    return frames.A
+
+
+def _joint_of_coordinate(A: np.ndarray, joints) -> dict:
+    """Coordinate index -> (joint name, sign) where a joint's qpos is ± that coordinate alone and no
+    other joint moves with it."""
+    out = {}
+    for k in range(A.shape[1]):
+        users = np.flatnonzero(A[:, k])
+        if len(users) == 1 and np.count_nonzero(A[users[0]]) == 1 and abs(A[users[0], k]) == 1:
+            out[k] = (joints[users[0]][1], float(A[users[0], k]))
+    return out
+
+
+def _joint_loads(mech, frames: _Frames, joint_of: dict, attrs: dict, left_out: list) -> None:
+    """Rotors, dampers and springs on a coordinate that is one joint's qpos, as that joint's attributes."""
+    index = {c.symbol: k for k, c in enumerate(mech.coordinates)}
+    keys = {"Armature": ("armature", "inertia_value"), "JointDamper": ("damping", "damping"),
+            "JointSpring": ("stiffness", "stiffness")}
+    for ld_ in mech.loads:
+        kind = type(ld_).__name__
+        if kind == "Gravity":
+            continue
+        k = index.get(getattr(ld_, "variable", None))
+        if kind not in keys or k not in joint_of:
+            left_out.append(f"{kind} {getattr(ld_, 'name', '')}")
+            continue
+        jname, sign = joint_of[k]
+        attr, field = keys[kind]
+        attrs[jname][attr] = repr(float(frames.constant(sp.Matrix([getattr(ld_, field)]), kind)[0, 0]))
+        if kind == "JointSpring":
+            attrs[jname]["springref"] = repr(sign * float(frames.constant(sp.Matrix([ld_.rest]), kind)[0, 0]))
+
+
+def _motors_out(mech, joint_of: dict, root, left_out: list) -> None:
+    """Inputs along a coordinate that is one joint's qpos as motors (gear ±1: ctrl is the force)."""
+    import xml.etree.ElementTree as ET
+    index = {c.symbol: k for k, c in enumerate(mech.coordinates)}
+    motors = []
+    for act in mech.actuators:
+        k = index.get(act.variable) if act.kind == "joint" else None
+        if k in joint_of:
+            motors.append((act.name, *joint_of[k]))
+        else:
+            left_out.append(f"input {act.name}")
+    if motors:
+        el = ET.SubElement(root, "actuator")
+        for name, joint, sign in motors:
+            ET.SubElement(el, "motor", name=name, joint=joint, gear=repr(sign))
