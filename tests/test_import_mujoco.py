@@ -222,6 +222,13 @@ def test_saved_mjcf_compiles_with_loopdyns_dynamics(name, tmp_path):
         Mm, bias, passive, _ = mujoco_dynamics(mj, A @ q, A @ u)
         M, h = model.dynamics(q, u)[:2]
         worst = max(worst, abs(M - A.T @ Mm @ A).max(), abs(h - A.T @ (bias - passive)).max())
-    assert worst < 1e-12, worst                 # boundmass 1e-14 kg on the massless frames: ~1e-15
+    assert worst < 1e-12, worst                 # measured 5e-14 (boundmass 1e-14 kg on the massless frames)
     d = mujoco_dynamics(mj, mj.key_qpos[0], np.zeros(mj.nv))[3]
     assert abs(d.efc_pos[d.efc_type == mujoco.mjtConstraint.mjCNSTR_EQUALITY]).max() < 1e-12
+
+
+def test_model_file_keeps_what_mujoco_read(tmp_path):
+    """Springs, dampers (a ball's rotary damper too), rotors, motors and the free root survive a
+    model file: it reads back as the same description (equal cache keys)."""
+    mech = ld.from_mujoco(DATA / "features.xml")
+    assert ld.cache.key(ld.load(ld.save(mech, tmp_path / "features.yaml"))) == ld.cache.key(mech)

@@ -92,7 +92,7 @@ def test_inverse_dynamics_equals_pinocchio(four_bar):
         lhs = symmetric(pin.crba(pmodel, data, q)) @ ud + pin.nonLinearEffects(pmodel, data, q, u)
         ref = closed_loop_inputs(lhs, np.eye(3)[:, :1], Jc)
         worst = max(worst, abs(tau - ref).max() / max(1.0, abs(ref).max()))
-    assert worst < 1e-12, worst                          # measured 1e-15
+    assert worst < 1e-12, worst                          # measured 9e-14
 
 
 def test_closure_errors_name_the_frame():

@@ -247,7 +247,8 @@ def test_a_new_load_type_is_one_class(tmp_path):
             loads(BASE.replace("loads:\n", "loads:\n- {type: joint_force, variable: th, force: 1, rest: 0}\n"))
     finally:
         del LOAD_TYPES["joint_force"]
-    assert set(LOAD_TYPES) == {"gravity", "force", "torque", "spring", "joint_spring", "joint_damper"}
+    assert set(LOAD_TYPES) == {"gravity", "force", "torque", "spring", "joint_spring", "joint_damper", "rotary_damper",
+                               "armature"}
     with pytest.raises(ld.errors.ModelError, match="expected a Load"):
         ld.Mechanism().add_load("gravity")
 
