@@ -9,7 +9,9 @@ dynamics along its 1001-sample reference motion for 10,000 designs, four ways in
 * the same chunks on a plain ``concurrent.futures.ProcessPoolExecutor`` of one process per core
   (spawned, as Dask's workers are), with its start and again on the running pool;
 * ``loopdyn.sweep(client="local")``: a Dask ``LocalCluster`` of one worker process per core,
-  started and closed inside the timing, and again on a cluster already running.
+  started and closed inside the timing, and on a cluster already running: its first sweep (the
+  workers import loopdyn and load the model) and a second, which is what the pool's second round
+  is.
 
 Every parallel table is compared with the serial one bit for bit (wall-time columns aside),
 and the per-worker counts show what each worker derived, unpickled and built.  Timings are
@@ -124,12 +126,15 @@ def main(argv=None):
     dask_table = ld.sweep(model, designs, "inverse_dynamics", client="local", **options)
     fig["dask_local_s"] = time.perf_counter() - t0
     fig["dask_equal"] = same_bits(serial, dask_table)
+    t0 = time.perf_counter()
     client = local_cluster(workers)
     try:
         client.wait_for_workers(workers)
-        t0 = time.perf_counter()
-        warm = ld.sweep(model, designs, "inverse_dynamics", client=client, **options)
-        fig["dask_running_s"] = time.perf_counter() - t0
+        fig["dask_start_s"] = time.perf_counter() - t0
+        for key in ("dask_first_s", "dask_running_s"):        # as the pool: a first sweep, then a second
+            t0 = time.perf_counter()
+            warm = ld.sweep(model, designs, "inverse_dynamics", client=client, **options)
+            fig[key] = time.perf_counter() - t0
         fig["dask_running_equal"] = same_bits(serial, warm)
         fig["per_worker"] = worker_counts(client)
     finally:
@@ -152,7 +157,8 @@ def report(fig):
             ("ProcessPoolExecutor, same chunks (incl. start)", fig["pool_start_s"], fig["pool_equal"]),
             ("ProcessPoolExecutor, running", fig["pool_s"], fig["pool_equal"]),
             ("sweep on Dask LocalCluster (incl. start)", fig["dask_local_s"], fig["dask_equal"]),
-            ("sweep on a running Dask LocalCluster", fig["dask_running_s"], fig["dask_running_equal"])]
+            ("Dask LocalCluster started, first sweep", fig["dask_first_s"], fig["dask_running_equal"]),
+            ("Dask LocalCluster, running (second sweep)", fig["dask_running_s"], fig["dask_running_equal"])]
     for name, wall, same in rows:
         print(f"{name:48s} {wall:9.2f} {D / wall:10.0f} {fig['serial_s'] / wall:10.2f} "
               f"{fig['pool_s'] / wall:8.2f}  {same}")
@@ -160,6 +166,7 @@ def report(fig):
           f"by hand: overhead {100 * (per / fig['single_s_per_design'] - 1):+.1f} %")
     print(f"Dask against the process pool: {100 * (fig['dask_running_s'] / fig['pool_s'] - 1):+.1f} % running, "
           f"{100 * (fig['dask_local_s'] / fig['pool_start_s'] - 1):+.1f} % with the start of each")
+    print(f"starting the LocalCluster (scheduler, nannies, workers): {fig['dask_start_s']:.2f} s")
     print("per worker (the model arrives compiled: no derivation):", fig["per_worker"])
 
 

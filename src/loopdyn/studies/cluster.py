@@ -37,8 +37,14 @@ def local_cluster(workers=None):
     one thread each, its HTTP server on a free port (the scheduler always starts one; 8787 may be
     taken); :func:`disconnect` (or ``with``) closes both."""
     distributed = require()
-    cluster = distributed.LocalCluster(n_workers=int(workers or os.cpu_count() or 1), threads_per_worker=1,
-                                       processes=True, dashboard_address=":0", silence_logs=logging.ERROR)
+    import dask
+    # Dask's nanny sets MALLOC_TRIM_THRESHOLD_ before spawning a worker, which also fixes glibc's
+    # mmap threshold: every array of 128 KB or more a design allocates becomes an mmap and fresh
+    # page faults (measured: ~75 a design, +5-10 % processor time against the same chunks in a
+    # process pool).  A sweep's memory is a few arrays per design, freed at once: no trim needed.
+    with dask.config.set({"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}):
+        cluster = distributed.LocalCluster(n_workers=int(workers or os.cpu_count() or 1), threads_per_worker=1,
+                                           processes=True, dashboard_address=":0", silence_logs=logging.ERROR)
     return distributed.Client(cluster)
 
 
