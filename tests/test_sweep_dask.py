@@ -59,6 +59,11 @@ def library_counts():
     return library.builds, library.loads
 
 
+def lean_settings():
+    """A worker's malloc trim threshold and whether its profiler runs (see cluster.LOCAL_CONFIG)."""
+    return os.environ.get("MALLOC_TRIM_THRESHOLD_"), dask.config.get("distributed.worker.profile.enabled")
+
+
 def test_local_cluster_equals_serial_bit_for_bit_and_loads_the_model_once(five_bar):
     designs = ld.grid({"L1": (0.19, 0.22, 3), "mP": [0.1, 0.3]})
     serial = ld.sweep(five_bar, designs, "inverse_dynamics", samples=201, chunk=2)
@@ -67,7 +72,9 @@ def test_local_cluster_equals_serial_bit_for_bit_and_loads_the_model_once(five_b
         on_dask = ld.sweep(five_bar, designs, "inverse_dynamics", samples=201, chunk=2, client=client,
                            progress=shown.append)
         loads, libraries = client.run(shipped.load_count), client.run(library_counts)
+        settings = client.run(lean_settings)
     _same(serial, on_dask)
+    assert set(settings.values()) == {(None, False)}           # no malloc trimming, no profiler
     assert list(on_dask["status"]) == ["ok"] * 6
     assert shown[-1] == "sweep: 6/6 designs (3 chunks)" and len(shown) == 3
     assert sorted(loads.values()) in ([1, 1], [0, 1])          # once per worker, not per chunk
@@ -88,7 +95,9 @@ def test_a_worker_killed_mid_sweep_costs_no_design(five_bar):
                 killed.append(msg)
         on_dask = ld.sweep(five_bar, designs, slow_assembly, chunk=2, client=client, progress=kill_one)
         after = set(client.run(os.getpid).values())
+        settings = client.run(lean_settings)
     assert killed and pids[0] not in after                  # it did die (and its nanny started another)
+    assert set(settings.values()) == {(None, False)}       # ... with the same lean settings
     assert list(on_dask["L1"]) == list(designs["L1"])      # every design once, in order
     assert list(on_dask["status"]) == ["ok"] * 12
     _same(serial.drop(columns="pid"), on_dask.drop(columns="pid"))

@@ -15,12 +15,27 @@ a row with status ``'crashed'``, never retried for ever.
 """
 from __future__ import annotations
 
+import copy
 import logging
 import os
 import uuid
 
 from ..errors import ModelError
 from .sweep import CRASHED, failed_rows, failure_kind, one_line, run_chunk
+
+
+# The local cluster's workers as lean as the process pool's (measured, same chunks, processor
+# time per design: +20 % with Dask's defaults, equal with these):
+# * the nanny's MALLOC_TRIM_THRESHOLD_ also fixes glibc's mmap threshold, so every array of
+#   128 KB or more a design allocates is a fresh mmap (~75 page faults a design); a sweep frees
+#   its few arrays per design at once and needs no trimming;
+# * the statistical profiler samples every thread's stack each 10 ms, and the event loop's
+#   tick, memory and system monitors wake each 20, 100 and 500 ms: monitoring a long compute.
+LOCAL_CONFIG = {"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
+                "distributed.worker.profile.enabled": False,
+                "distributed.admin.tick.interval": "1s",
+                "distributed.worker.memory.monitor-interval": "1s",
+                "distributed.admin.system-monitor.interval": "2s"}
 
 
 def require():
@@ -38,13 +53,10 @@ def local_cluster(workers=None):
     taken); :func:`disconnect` (or ``with``) closes both."""
     distributed = require()
     import dask
-    # Dask's nanny sets MALLOC_TRIM_THRESHOLD_ before spawning a worker, which also fixes glibc's
-    # mmap threshold: every array of 128 KB or more a design allocates becomes an mmap and fresh
-    # page faults (measured: ~75 a design, +5-10 % processor time against the same chunks in a
-    # process pool).  A sweep's memory is a few arrays per design, freed at once: no trim needed.
-    with dask.config.set({"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}):
+    with dask.config.set(LOCAL_CONFIG):       # the nannies read their environment now, ...
         cluster = distributed.LocalCluster(n_workers=int(workers or os.cpu_count() or 1), threads_per_worker=1,
-                                           processes=True, dashboard_address=":0", silence_logs=logging.ERROR)
+                                           processes=True, dashboard_address=":0", silence_logs=logging.ERROR,
+                                           config=copy.deepcopy(dask.config.config))   # ... and a restart this
     return distributed.Client(cluster)
 
 
