@@ -88,6 +88,7 @@ typedef struct {
         R(ld_factor_t) F;
     } eval;                                  /* evaluate() */
     const double *p;                         /* the parameters the groups take */
+    struct ld_law_work *law;                 /* the input law's (evaluate() only; runtime.c) */
 } R(ld_work_t);
 
 /* Ĵ⁻¹ b in place for a right-hand side b (F->n) in the unscaled rows. */
@@ -273,7 +274,12 @@ static int R(evaluate)(const ld_rhs_t *c, R(ld_work_t) *work, real t, const real
         for (int j = 0; j < LD_P; j++) v += B[i * LD_P + j] * y[LD_NQ + j];
         u[i] = v;
     }
-    for (int j = 0; j < LD_K; j++) tau[j] = c->tau[j];
+    {   /* the input law works in double: a controller does not need the long double repetition */
+        double qs[LD_N], us[LD_N], taus[SZ(LD_K)];
+        for (int i = 0; i < LD_N; i++) { qs[i] = (double)q[i]; us[i] = (double)u[i]; }
+        if (ld_inputs(c, work->law, (double)t, qs, us, taus)) return LD_SINGULAR;
+        for (int j = 0; j < LD_K; j++) tau[j] = taus[j];
+    }
     if (R(accelerations)(work, q, u, t, tau, c->ind_u, c->dep_u, B, qd, ud)) return LD_SINGULAR;
     *growth = (double)g;
     for (int j = 0; j < LD_NQ; j++) dy[j] = qd[c->ind_q[j]];

@@ -19,12 +19,13 @@ PAUSE_CPU = 0.2        # [s] of processor time between returns to Python
 PAUSE_NFEV = 0         # ... or this many evaluations (0: no count; tests set it to check resuming)
 
 
-def simulate(lib, model, span, q, u, chosen, tau, rec, opts, report, rules):
+def simulate(lib, model, span, q, u, chosen, tau, rec, opts, report, rules, law=None):
     """Integrate from ``span[0]`` to ``span[1]`` [s] with the compiled DOP853.
 
     lib: the model's :class:`~loopdyn.native.library.Library`.
     q, u: (n,) consistent initial state; chosen: ``(ind_q, ind_u, kappa)`` its partition.
-    tau: (k,) constant inputs.  rec: the recorder (``add(t, q, u)``, ``t_eval``, ``next``).
+    tau: (k,) constant inputs, unless ``law``: an input law's compiled form (evaluated in C at each
+    evaluation; :meth:`~loopdyn.native.library.Library.set_law`).  rec: the recorder (``add(t, q, u)``, ``t_eval``, ``next``).
     opts: ``rtol, atol, max_step, cond_limit, min_step`` [s], ``max_nfev`` (all evaluations of
     the run).
     report: called with the time at each return; ``report.stop`` is where to pause next.
@@ -45,7 +46,7 @@ def simulate(lib, model, span, q, u, chosen, tau, rec, opts, report, rules):
             if stop:
                 return (*stop, nfev, partitions)
             partitions.append((sim.t, tuple(model.coordinate_names[i] for i in ind_q)))
-            ctx = lib.context(sim.t, q, ind_q, ind_u, tau, rules.tolerance(q))
+            ctx = lib.context(sim.t, q, ind_q, ind_u, tau, rules.tolerance(q), law)
             sim.y[:] = list(np.concatenate([q[ind_q], u[ind_u]]))
             sim.have_f, sim.limit = 0, max(opts["cond_limit"], 4 * kappa)
             sim.max_nfev = max(1, opts["max_nfev"] - int(nfev[0]))     # what the run has left

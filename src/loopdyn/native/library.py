@@ -122,7 +122,10 @@ class Library:
             ("ind_u", ctypes.c_int * _sz(self.p)), ("dep_u", ctypes.c_int * _sz(m)),
             ("tau", dbl * _sz(k)), ("tol", dbl), ("t_ref", dbl), ("q_ref", dbl * n), ("qd_ref", dbl * n),
             ("q", dbl * n), ("u", dbl * n), ("qd", dbl * n), ("growth", dbl), ("shrink0", dbl), ("near", i32),
-            ("nfev", ctypes.c_long), ("nfev_x", ctypes.c_long)]})
+            ("nfev", ctypes.c_long), ("nfev_x", ctypes.c_long),
+            ("law", i32), ("pp_n", i32), ("pp_order", i32), ("pp_x", _D), ("pp_c", _D),
+            ("act", ctypes.c_int * _sz(k)), ("act_dep", ctypes.c_int * _sz(m)), ("kp", dbl * _sz(k)),
+            ("kd", dbl * _sz(k))]})
         ny = self.nq + self.p
         self.Sim = type("Sim", (ctypes.Structure,), {"_fields_": [
             ("t", dbl), ("t_end", dbl), ("h_abs", dbl), ("rtol", dbl), ("atol", dbl), ("max_step", dbl),
@@ -250,11 +253,16 @@ class Library:
                                               ptr(growth), ptr(sign), ptr(bad))
         return CODES[code], q, u, ud, res, int(bad[0]), growth, sign
 
-    def context(self, t, q, ind_q, ind_u, tau, tol):
+    LAWS = {"constant": 0, "table": 1, "pd": 2, "computed_torque": 3}    # runtime.h: LD_LAW_*
+
+    def context(self, t, q, ind_q, ind_u, tau, tol, law=None):
         """The C right-hand side of one partition for :meth:`simulate` (an ``Rhs``): independent
         coordinates ``ind_q`` (n - m_h) and speeds ``ind_u`` (p), inputs ``tau`` (k,), Newton's
-        tolerance and reference ``(t, q)``, q (n,)."""
+        tolerance and reference ``(t, q)``, q (n,).  ``law``: None (the constant ``tau``) or the
+        input law's compiled form (:meth:`set_law`)."""
         ctx = self.Rhs(tol=float(tol), t_ref=float(t))
+        if law is not None:
+            self.set_law(ctx, **law)
         for what, idx, count, ind, dep in (("coordinates", ind_q, self.nq, "ind_q", "dep_q"),
                                            ("speeds", ind_u, self.p, "ind_u", "dep_u")):
             idx = self.check_indices(f"independent {what}", idx, count)[:count]
@@ -266,3 +274,27 @@ class Library:
 
     def simulate(self, rhs, sim) -> str:
         return CODES[self.lib.ld_simulate(ptr(self.params), ctypes.byref(rhs), ctypes.byref(sim))]
+
+    def set_law(self, ctx, kind, x, c, act=(), kp=(), kd=()):
+        """Give ``ctx`` the input law ``kind`` (a key of :data:`LAWS`): the piecewise polynomial of
+        breakpoints ``x`` (N + 1,) and coefficients ``c`` (order + 1, N, k), highest power first
+        (SciPy's ``PPoly``), as the table or the reference of the coordinates ``act`` (k indices),
+        with the gains ``kp``, ``kd`` (k,).  The arrays stay referenced by ``ctx``."""
+        x = np.ascontiguousarray(x, dtype=float)
+        c = np.asarray(c, dtype=float)
+        if kind not in self.LAWS or x.ndim != 1 or len(x) < 2 or c.shape[1:] != (len(x) - 1, self.k):
+            raise ValueError(f"input law {kind!r}: breakpoints {x.shape} and coefficients {c.shape} do not make a "
+                             f"piecewise polynomial of {self.k} inputs")
+        coef = np.ascontiguousarray(np.transpose(c, (1, 0, 2)))       # (N, order + 1, k): C's layout
+        ctx.law, ctx.pp_n, ctx.pp_order = self.LAWS[kind], len(x) - 1, len(c) - 1
+        ctx.pp_x, ctx.pp_c = x.ctypes.data_as(_D), coef.ctypes.data_as(_D)
+        ctx.keep = (x, coef)                                          # the memory C reads
+        if kind in ("pd", "computed_torque"):
+            act = self.check_indices("controlled coordinates", act, self.k)[:self.k]
+            ctx.act[:self.k] = act.tolist()
+            if kind == "computed_torque":
+                if self.k != self.p:
+                    raise ValueError(f"computed torque needs as many inputs as degrees of freedom ({self.k} != {self.p})")
+                ctx.act_dep[:self.m] = np.setdiff1d(np.arange(self.n), act).tolist()
+            for name, g in (("kp", kp), ("kd", kd)):
+                getattr(ctx, name)[:self.k] = self._rows(name, g, (1, self.k))[0].tolist()

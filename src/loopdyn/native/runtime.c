@@ -175,6 +175,90 @@ int ld_inverse_kinematics(const double *p, int N, const double *t, const double 
 
 #define STAGES 12
 
+/* --- the input law of the direct dynamics: constant, tabulated, PD or computed torque ----------- */
+struct ld_law_work {
+    double M[LD_N * LD_N], h[LD_N], Q[SZ(LD_N * LD_K)], J[SZ(LD_M * LD_N)], bias[SZ(LD_M)], V[LD_N * LD_N], wk[LD_N];
+    double X[SZ(LD_M * (LD_P + 1))], B[SZ(LD_N * LD_P)], A[SZ(LD_P * LD_P)], ud[LD_N], r[LD_N], rhs[SZ(LD_M)];
+    int piv[SZ(LD_P)];
+    ld_factor_t F;
+    const double *p;
+};
+
+/* c's piecewise polynomial at t and its first `rates` (<= 2) time derivatives, into out
+ * ((rates + 1) x LD_K); outside the breakpoints the end is held, its rates zero (as
+ * loopdyn.control.piecewise and loopdyn.trajectory hold a motion's ends). */
+static void piecewise(const ld_rhs_t *c, double t, int rates, double *out)
+{
+    const double *x = c->pp_x;
+    const int n = c->pp_n, o = c->pp_order, held = !(t >= x[0] && t <= x[n]);
+    const double tc = t < x[0] ? x[0] : (t > x[n] ? x[n] : t);
+    int lo = 0, hi = n - 1;             /* the last interval i with x[i] <= tc, by bisection */
+    while (lo < hi) {
+        const int mid = (lo + hi + 1) / 2;
+        if (x[mid] <= tc) lo = mid; else hi = mid - 1;
+    }
+    const double s = tc - x[lo], *cf = c->pp_c + (size_t)lo * (o + 1) * LD_K;
+    for (int j = 0; j < LD_K; j++) {
+        double v[3] = {0.0, 0.0, 0.0};  /* Horner's scheme for the value and its two rates */
+        for (int k = 0; k <= o; k++) {
+            v[2] = v[2] * s + 2.0 * v[1];
+            v[1] = v[1] * s + v[0];
+            v[0] = v[0] * s + cf[k * LD_K + j];
+        }
+        for (int d = 0; d <= rates; d++) out[d * LD_K + j] = (d && held) ? 0.0 : v[d];
+    }
+}
+
+/* τ from eq. (19), Bᵀ Q τ = Bᵀ (M u̇ + h), with B of the partition ind (LD_K = LD_P coordinates) and
+ * u̇ given there by a (in tau on entry), completed by J u̇ + J̇u + ẇ = 0: the feed-forward of
+ * computed torque, which the exact model turns into exactly those accelerations. */
+static int computed_torque(struct ld_law_work *w, double t, const double *q, const double *u, const int *ind,
+                           const int *dep, double *tau)
+{
+    double *restrict ud = w->ud, *restrict r = w->r, *restrict rhs = w->rhs;
+    if (LD_K != LD_P) return LD_FAILED;
+    ld_dynamics(q, u, t, w->p, w->M, w->h, w->Q, w->J, w->bias, w->V, w->wk);
+    if (LD_M && eliminate(LD_M, w->J, NULL, ind, dep, w->X, NULL, &w->F)) return LD_SINGULAR;
+    spread(w->X, ind, dep, w->B, NULL);
+    for (int j = 0; j < LD_P; j++) ud[ind[j]] = tau[j];
+    for (int i = 0; i < LD_M; i++) {    /* Ĵ u̇_dep = -(J̇u + ẇ) - J_ind a */
+        double v = -w->bias[i];
+        for (int j = 0; j < LD_P; j++) v -= w->J[i * LD_N + ind[j]] * tau[j];
+        rhs[i] = v;
+    }
+    if (LD_M) factor_solve(&w->F, rhs);
+    for (int i = 0; i < LD_M; i++) ud[dep[i]] = rhs[i];
+    for (int i = 0; i < LD_N; i++) {
+        double v = w->h[i];
+        for (int j = 0; j < LD_N; j++) v += w->M[i * LD_N + j] * ud[j];
+        r[i] = v;
+    }
+    project(w->B, w->Q, LD_P, SZ(LD_K), r, w->A, tau);
+    if (lu(LD_P, w->A, w->piv)) return LD_SINGULAR;
+    lu_solve(LD_P, w->A, w->piv, tau, 1);
+    return isfinite(max_abs(LD_P, tau)) ? LD_OK : LD_SINGULAR;
+}
+
+/* The inputs of c's law at (t, q, u).  The feedbacks' error e = reference - q[act] (and ė with
+ * the speeds u[act], the rates with u = q̇): PD τ = kp e + kd ė; computed torque the inputs of
+ * the accelerations q̈_ref + kd ė + kp e, so that ë + kd ė + kp e = 0. */
+static int ld_inputs(const ld_rhs_t *c, struct ld_law_work *w, double t, const double *q, const double *u, double *tau)
+{
+    double ref[3 * SZ(LD_K)];
+    if (c->law == LD_LAW_CONSTANT) {
+        for (int j = 0; j < LD_K; j++) tau[j] = c->tau[j];
+        return LD_OK;
+    }
+    piecewise(c, t, c->law == LD_LAW_TABLE ? 0 : 2, ref);
+    for (int j = 0; j < LD_K; j++) {
+        const double e = ref[j] - q[c->act[j]], ed = ref[LD_K + j] - u[c->act[j]];
+        tau[j] = c->law == LD_LAW_TABLE ? ref[j]
+               : c->law == LD_LAW_PD ? c->kp[j] * e + c->kd[j] * ed
+               : ref[2 * LD_K + j] + c->kd[j] * ed + c->kp[j] * e;
+    }
+    return c->law == LD_LAW_COMPUTED_TORQUE ? computed_torque(w, t, q, u, c->act, c->act_dep, tau) : LD_OK;
+}
+
 /* The work arrays of one ld_simulate call: the chain's in both precisions (the long double ones
  * are touched only near singular positions), the stages, and coordinate_growth's. */
 typedef struct {
@@ -183,6 +267,7 @@ typedef struct {
     double K[STAGES + 1][SZ(NY)], yt[SZ(NY)], yn[SZ(NY)], scale[SZ(NY)];
     double f[SZ(LD_MH)], Phi[SZ(LD_MH * LD_N)], X[SZ(LD_MH * (LD_NQ + 1))];
     ld_factor_t F;
+    struct ld_law_work law;
 } ld_sim_work_t;
 
 /* dy/dt at (t, y) for the integrator, and c->q, c->u, c->qd of that state.  Evaluated in double;
@@ -383,7 +468,7 @@ static int simulate(ld_rhs_t *c, ld_sim_t *s, ld_sim_work_t *w)
  * takes the same steps as one that is not. */
 int ld_simulate(const double *p, ld_rhs_t *c, ld_sim_t *s)
 {
-    WITH_WORK(ld_sim_work_t, w, (w->d.p = p, w->x.p = p), simulate(c, s, w));
+    WITH_WORK(ld_sim_work_t, w, (w->d.p = w->x.p = w->law.p = p, w->d.law = w->x.law = &w->law), simulate(c, s, w));
 }
 
 int ld_sizes(int *out)

@@ -34,6 +34,8 @@
 #define LD_NEWTON_AIM 1e-3         /* the integrator's Newton aims this far below its tolerance */
 enum { LD_OK = 0, LD_FAILED = 1, LD_CONDITION = 2, LD_FULL = 3, LD_SINGULAR = 4, LD_NEWTON = 5, LD_PAUSE = 6,
        LD_BUDGET = 7, LD_MEMORY = 8 };
+/* how the direct dynamics' inputs τ are found at each evaluation (ld_rhs_t.law; runtime.c: inputs()) */
+enum { LD_LAW_CONSTANT = 0, LD_LAW_TABLE = 1, LD_LAW_PD = 2, LD_LAW_COMPUTED_TORQUE = 3 };
 
 /* The right-hand side of one partition for the direct dynamics. */
 typedef struct {
@@ -49,4 +51,17 @@ typedef struct {
     double shrink0;
     int near;
     long nfev, nfev_x;               /* evaluations, and those repeated in long double */
+    /* the input law: LD_LAW_CONSTANT τ = tau; LD_LAW_TABLE τ(t) the piecewise polynomial pp; the
+     * feedbacks track pp as the reference of the coordinates act (input j drives act[j]), with the
+     * gains kp [1/s²], kd [1/s] (computed torque) or in the inputs' units per m or rad (PD) */
+    int law;
+    int pp_n, pp_order;              /* intervals, and the polynomials' order */
+    const double *pp_x, *pp_c;       /* breakpoints (pp_n + 1), coefficients (pp_n, pp_order + 1, LD_K), highest power first */
+    int act[SZ(LD_K)], act_dep[SZ(LD_M)];   /* computed torque: act independent, act_dep the dependent speeds */
+    double kp[SZ(LD_K)], kd[SZ(LD_K)];
 } ld_rhs_t;
+
+/* The inputs at one state (t, q, u), in double whatever the precision of the evaluation; w: the
+ * law's work arrays (runtime.c). */
+struct ld_law_work;
+static int ld_inputs(const ld_rhs_t *c, struct ld_law_work *w, double t, const double *q, const double *u, double *tau);

@@ -12,7 +12,8 @@ Two paths run the same method.  The reference path steps one of SciPy's ``solve_
 methods (``DOP853`` by default) one step at a time from Python, which lets the run change
 partition when ``Ĵ`` grows ill-conditioned, report progress, and stop cleanly at a singular
 configuration keeping every sample computed before it.  The native path (default where a C
-compiler is present, the inputs are constant and the method is DOP853) runs the same DOP853,
+compiler is present, the inputs are constant or an input law of :mod:`loopdyn.control` — a
+table, a PD or computed-torque controller, evaluated in C too — and the method is DOP853) runs the same DOP853,
 Newton and eq. (20) in compiled code (SciPy's coefficients and step control; output times are
 hit by shortening a step instead of by dense output; :mod:`loopdyn.native.integrate`) and
 returns to Python only to re-choose a partition (when the growth ``max |Ĵ⁻¹ J_I|`` of either
@@ -194,6 +195,8 @@ def forward_dynamics(model, q, u, tau=None, t=0.0, independent=None):
 
 
 def _input_function(tau, k):
+    if _law(tau):
+        return tau                 # an input law: callable alike, and with a compiled form
     if tau is None:
         return lambda t, q, u: np.zeros(k)
     if callable(tau):
@@ -292,7 +295,10 @@ def simulate(model, t_span, q0=None, u0=None, tau=None, t_eval=None, method="DOP
     u0: initial speeds likewise (missing independent speeds at rest; None: at rest).  Given values
     are honoured: inconsistent ones raise :class:`~loopdyn.errors.InconsistentStateError` unless
     ``project`` (then the nearest consistent state is used; ``result.initial`` reports it).
-    tau: inputs: None (zero), a constant (k,), or a callable ``tau(t, q, u) -> (k,)``.
+    tau: inputs [the inputs' SI units]: None (zero), a constant (k,), a callable
+    ``tau(t, q, u) -> (k,)``, or an input law of :mod:`loopdyn.control` (a table of inputs,
+    :func:`~loopdyn.control.tabulated`; a tracking controller, :func:`~loopdyn.control.pd`,
+    :func:`~loopdyn.control.computed_torque`), which the compiled integrator evaluates itself.
     t_eval: output times (default: every accepted step).
     independent: names of the independent speeds to start with (default: best conditioned); the
     integrated coordinates are the same set, completed when non-holonomic rows make them more.
@@ -303,7 +309,7 @@ def simulate(model, t_span, q0=None, u0=None, tau=None, t_eval=None, method="DOP
     and the run steps across on the partition it has, evaluating in long double near it
     (``result.nfev_extended`` counts those evaluations).  It stops as singular when no partition is better than 1e8 at a restart.
     progress: optional callable receiving a line at every tenth of the interval.
-    backend: 'native' (compiled DOP853; constant inputs only), 'python' (SciPy's solver
+    backend: 'native' (compiled DOP853; constant inputs or an input law), 'python' (SciPy's solver
     classes, the reference) or 'auto' (native where it applies and a compiler is present; if
     the compiled run fails, the reference path goes on from its last output sample).
     max_nfev: evaluations of the right-hand side allowed over the whole run; past them, or when
@@ -373,10 +379,11 @@ def _backend(model, backend, tau, method):
         raise ValueError(f"backend must be 'auto', 'native' or 'python', got {backend!r}")
     if backend == "python":
         return None
-    applies = method == "DOP853" and not callable(tau)
+    applies = method == "DOP853" and (not callable(tau) or (_law(tau) and tau.native_law(model) is not None))
     lib = native(model) if applies else None
     if backend == "native" and lib is None:
-        why = ("it integrates DOP853 with constant inputs only" if not applies
+        why = ("it integrates DOP853 with constant inputs, tables and the controllers of loopdyn.control only"
+               if not applies
                else "no C compiler was found (or LOOPDYN_NATIVE=0)")
         raise LoopdynError(f"backend='native' is not available: {why}")
     return lib
@@ -460,7 +467,15 @@ def _run_native(lib, model, span, q, u, chosen, fun_tau, rec, opts, report):
     rules at its returns."""
     rules = SimpleNamespace(choose=partial(_choose, model), kappa=partial(_kappa, model),
                             cannot_start=partial(_cannot_start, model), tolerance=_tolerance)
-    return integrate.simulate(lib, model, span, q, u, chosen, fun_tau(span[0], q, u), rec, opts, report, rules)
+    law = fun_tau.native_law(model) if _law(fun_tau) else None
+    tau = np.zeros(model.k) if law else fun_tau(span[0], q, u)
+    return integrate.simulate(lib, model, span, q, u, chosen, tau, rec, opts, report, rules, law)
+
+
+def _law(tau) -> bool:
+    """Whether ``tau`` is an input law with a compiled form (:mod:`loopdyn.control`: a table, PD,
+    computed torque): a callable ``tau(t, q, u)`` with ``native_law(model)``."""
+    return callable(tau) and hasattr(tau, "native_law")
 
 
 # -- public: the right-hand side one partition integrates (for checks and custom integrators) --
