@@ -1,6 +1,6 @@
 """loopdyn: dynamics of parallel robots and closed-loop mechanisms (homogeneous
 transformations, redundant coordinates, Kane's method)."""
-from . import examples
+from . import control, examples
 from .compile import NumericModel, compile
 from .derive import ConstraintReport, SymbolicModel, derive
 from .errors import (AssemblyError, InconsistentStateError, LimitError, LoopdynError, ModelError,
@@ -33,5 +33,5 @@ __all__ = [
     "identify",
     "AssemblyError", "ConstraintReport", "InconsistentStateError", "LoopdynError", "Mechanism", "ModelError", "NumericModel",
     "SingularConfigurationError", "SymbolicModel", "Transform", "UnderactuatedError", "compile",
-    "derive", "examples", "grid", "latin_hypercube", "Optimum", "optimize", "sweep", "task", "rot", "rot_x", "rot_y", "rot_z", "trans",
+    "control", "derive", "examples", "grid", "latin_hypercube", "Optimum", "optimize", "sweep", "task", "rot", "rot_x", "rot_y", "rot_z", "trans",
 ]

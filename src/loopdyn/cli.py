@@ -486,7 +486,7 @@ def cmd_simulate(args) -> int:
     console = _Console(args.quiet)
     mech = _mechanism(args.model)
     spec = None
-    if args.simulation or (mech.simulations and not (args.initial or args.speed or args.input)):
+    if args.simulation or (mech.simulations and not (args.initial or args.speed or args.input or args.inputs_from)):
         name = args.simulation or next(iter(mech.simulations))
         if name not in mech.simulations:
             raise BadInput(f"no simulation {name!r} in {mech.name!r} "
@@ -500,7 +500,7 @@ def cmd_simulate(args) -> int:
     initial = {**(spec.initial if spec else {}), **_numbers(args.initial, mech, coords, "--initial")}
     speeds = {**(spec.speeds if spec else {}), **_numbers(args.speed, mech, coords, "--speed")}
     inputs = {**(spec.inputs if spec else {}), **_assignments(args.input, mech, model.input_names, "--input")}
-    tau = input_function(model, inputs)
+    tau = _inputs_from(args, model) if args.inputs_from else input_function(model, inputs)
     try:
         res = console.run(f"direct dynamics over {duration:g} s", simulate, model, (0.0, duration),
                           initial or None, speeds or None, tau=tau, t_eval=times, progress=console.say,
@@ -524,6 +524,14 @@ def cmd_simulate(args) -> int:
           + (f" … ({len(res.partitions)} in all)" if len(res.partitions) > 5 else ""))
     _footer(console, files)
     return 0 if res.status == "finished" else _RUN_FAILED
+
+
+def _inputs_from(args, model):
+    """``--inputs-from tau.csv``: the inputs interpolated through a table (t and every input)."""
+    from .control import inputs_from_csv
+    if args.input:
+        raise BadInput("--inputs-from: give it instead of --input, not with it")
+    return inputs_from_csv(model, args.inputs_from, kind=args.inputs_kind)
 
 
 def cmd_plot(args) -> int:
@@ -928,6 +936,11 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--initial", action="append", metavar="COORD=VALUE", help="initial coordinate (repeatable)")
     s.add_argument("--speed", action="append", metavar="COORD=VALUE", help="initial speed (repeatable)")
     s.add_argument("--input", action="append", metavar="INPUT=EXPR", help="input as an expression of t, q, u_*")
+    s.add_argument("--inputs-from", metavar="CSV",
+                   help="inputs from a table: columns t [s] and every input (units in brackets optional, "
+                        "e.g. 'tau1 [N m]'; coordinate and speed columns ignored), interpolated")
+    s.add_argument("--inputs-kind", choices=("cubic_spline", "linear"), default="cubic_spline",
+                   help="interpolation of --inputs-from (default: %(default)s)")
     s.add_argument("--project", action="store_true",
                    help="move inconsistent --initial/--speed values onto the constraints (default: refuse them)")
     s.add_argument("--duration", type=float, help="seconds (default: the simulation's)")
