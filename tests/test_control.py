@@ -158,3 +158,18 @@ def test_laws_refuse_what_they_cannot_do(model, traj):
         control.tabulated(model, [0.0, 1.0], [[0.0, 0.0], [1.0, 1.0]])
     with pytest.raises(ld.ModelError, match="not an input"):
         control.tabulated(model, [0.0, 1.0], {"tau9": [0.0, 1.0]})
+
+
+def test_laws_refuse_a_coordinate_whose_speed_is_not_its_rate():
+    import sympy as sp
+    m = ld.Mechanism("pendulum_other_speed")
+    th = m.coordinate("th", "actuator", unit="rad")
+    m.frame("link", "N", ld.rot_z(th))
+    m.body("link", "link", 1.0, com=(0.5, 0, 0), inertia=sp.diag(0, 0.1, 0.1))
+    m.actuator("tau", joint=th)
+    m.set_speeds(X=[[2]])                    # u = 2 q̇: e' would be read wrong from u
+    pendulum = ld.compile(ld.derive(m))
+    traj = ld.Trajectory.from_waypoints([0.0, 1.0], {"th": [0.0, 1.0]})
+    for law in (control.pd, control.computed_torque):
+        with pytest.raises(ld.ModelError, match="read the rate of 'th' from its speed"):
+            law(pendulum, traj, 10.0, 5.0, coordinates=["th"])

@@ -126,6 +126,7 @@ def _feedback(kind, model, trajectory, kp, kd, t_span, dt, coordinates) -> Feedb
         act = [model.coordinate_names.index(c) for c in coordinates]
     if len(set(act)) != k:
         raise ModelError(f"the inputs of {model.name!r} drive the same coordinate twice ({act})")
+    _rates_are_speeds(model, act)
     gains = [_gain(name, g, k) for name, g in (("kp", kp), ("kd", kd))]
     t0, t1 = (0.0, float(trajectory.duration)) if t_span is None else map(float, t_span)
     if not (t1 > t0 and dt > 0):
@@ -135,6 +136,16 @@ def _feedback(kind, model, trajectory, kp, kd, t_span, dt, coordinates) -> Feedb
     reference = hermite(times, kin.q[:, act], kin.u[:, act], kin.ud[:, act])
     names = tuple(model.coordinate_names[i] for i in act)
     return Feedback(kind, model, names, tuple(act), gains[0], gains[1], reference)
+
+
+def _rates_are_speeds(model, act) -> None:
+    """The laws read ``ė`` from the speeds: refuse a driven coordinate whose speed is not its rate
+    (row of ``q̇ = V u + w``, eq. 9, other than ``q̇_i = u_i``)."""
+    V, w = model.symbolic.V, model.symbolic.wk
+    for i in act:
+        if w[i] != 0 or any(V[i, j] != (1 if j == i else 0) for j in range(V.shape[1])):
+            raise ModelError(f"the controllers read the rate of {model.coordinate_names[i]!r} from its speed, but "
+                             f"{model.name!r} defines other generalised speeds (q̇ = V u + w, eq. 9)")
 
 
 def _gain(name, g, k) -> np.ndarray:
