@@ -108,7 +108,7 @@ def loopdyn_figures(mech, samples):
     fig["rhs_batch_us"] = median_time(lambda: lib.forward_dynamics(T, Q, U, tau0[:model.k], ind, dep), 3) / N * 1e6
     qd, ud, bad = np.empty(model.n), np.empty(model.n), np.zeros(1, np.int32)
     I, D, t1a = lib.indices(ind), lib.indices(dep), np.zeros(1)
-    args = (ptr(lib.params), 1, ptr(t1a), ptr(q), ptr(u), ptr(tau0), ptr(I), ptr(D), ptr(qd), ptr(ud), ptr(bad))
+    args = (ptr(lib.params), 1, 1, ptr(t1a), ptr(q), ptr(u), ptr(tau0), ptr(I), ptr(D), ptr(qd), ptr(ud), ptr(bad))
     f = lib.lib.ld_forward_dynamics
     buffers = (q, u, tau0, I, D, qd, ud, bad, t1a)   # alive as long as the call: args holds bare addresses
     fig["call"] = lambda _keep=buffers: f(*args)   # one state, called from Python (ctypes)

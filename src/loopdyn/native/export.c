@@ -32,7 +32,7 @@ int LDX(inverse_dynamics)(const double *p, double t, const double *q, const doub
     int ind[SZ(LD_P)], dep[SZ(LD_M)], bad = 0;
     double c = 0.0, growth = 0.0, sign = 0.0, out[SZ(LD_K)];
     if (split(ind_u, LD_P, LDX(independent_speeds), ind, dep)) return LD_INDEX;
-    const int code = ld_inverse_dynamics(parameters(p), 1, &t, q, u, ud, ind, dep, LDX_COND_LIMIT, LDX_COND_LIMIT,
+    const int code = ld_inverse_dynamics(parameters(p), 1, 1, &t, q, u, ud, ind, dep, LDX_COND_LIMIT, LDX_COND_LIMIT,
                                          out, &c, &growth, &sign, &bad);
     if (cond) *cond = c;
     if (!code)
@@ -46,7 +46,7 @@ int LDX(forward_dynamics)(const double *p, double t, const double *q, const doub
     int ind[SZ(LD_P)], dep[SZ(LD_M)], bad = 0;
     const double none[1] = {0.0};
     if (split(ind_u, LD_P, LDX(independent_speeds), ind, dep)) return LD_INDEX;
-    return ld_forward_dynamics(parameters(p), 1, &t, q, u, LD_K ? tau : none, ind, dep, qd, ud, &bad);
+    return ld_forward_dynamics(parameters(p), 1, 1, &t, q, u, LD_K ? tau : none, ind, dep, qd, ud, &bad);
 }
 
 /* Newton on the dependent coordinates (the complement of ind_q), from q in place (chain.c). */

@@ -22,8 +22,10 @@ import numpy as np
 
 from ..cache import cache_dir
 from ..errors import LoopdynError
+from .threads import thread_count
 
-FLAGS = ["-O2", "-std=c99", "-fPIC", "-shared", "-Werror=implicit-function-declaration"]
+# LD_THREADS: the batched drivers split their samples over threads (runtime.c; the exported C has none)
+FLAGS = ["-O2", "-std=c99", "-fPIC", "-shared", "-pthread", "-DLD_THREADS", "-Werror=implicit-function-declaration"]
 CODES = {0: "ok", 1: "failed", 2: "condition", 3: "full", 4: "singular", 5: "newton", 6: "pause", 7: "budget",
          8: "memory"}
 _D = ctypes.POINTER(ctypes.c_double)
@@ -111,9 +113,9 @@ class Library:
         n, m, mh, k = model.n, model.m, model.m_h, model.k
         self.n, self.m, self.m_h, self.k, self.p, self.nq = n, m, mh, k, n - m, n - mh
         vp, dbl, i32 = ctypes.c_void_p, ctypes.c_double, ctypes.c_int
-        lib.ld_forward_dynamics.argtypes = [vp, i32, vp, vp, vp, vp, vp, vp, vp, vp, vp]
-        lib.ld_inverse_dynamics.argtypes = [vp, i32, vp, vp, vp, vp, vp, vp, dbl, dbl, vp, vp, vp, vp, vp]
-        lib.ld_inverse_kinematics.argtypes = [vp, i32, vp, vp, vp, vp, vp, vp, dbl, dbl, vp, vp, vp, vp, vp, vp, vp]
+        lib.ld_forward_dynamics.argtypes = [vp, i32, i32, vp, vp, vp, vp, vp, vp, vp, vp, vp]
+        lib.ld_inverse_dynamics.argtypes = [vp, i32, i32, vp, vp, vp, vp, vp, vp, dbl, dbl, vp, vp, vp, vp, vp]
+        lib.ld_inverse_kinematics.argtypes = [vp, i32, i32, vp, vp, vp, vp, vp, vp, dbl, dbl, vp, vp, vp, vp, vp, vp, vp]
         lib.ld_simulate.argtypes = [vp, vp, vp]
         for f in (lib.ld_forward_dynamics, lib.ld_inverse_dynamics, lib.ld_inverse_kinematics, lib.ld_simulate):
             f.restype = i32
@@ -205,18 +207,19 @@ class Library:
             raise ValueError(f"tau has shape {a.shape}, expected ({self.k},) or ({N}, {self.k})")
         return np.ascontiguousarray(np.broadcast_to(a, (N, self.k)))
 
-    def forward_dynamics(self, t, q, u, tau, ind_u, dep_u):
-        """``(code, q̇, u̇ (N, n), first bad sample)`` at N consistent states under ``τ`` (N, k): eq. (20)."""
+    def forward_dynamics(self, t, q, u, tau, ind_u, dep_u, threads=None):
+        """``(code, q̇, u̇ (N, n), first bad sample)`` at N consistent states under ``τ`` (N, k): eq. (20).
+        ``threads``: see :func:`~loopdyn.native.threads.thread_count` (here and below)."""
         t, N = self._samples(t)
         q, u = (self._rows(name, x, (N, self.n)) for name, x in (("q", q), ("u", u)))
         tau = self._inputs(tau, N)
         qd, ud, bad = np.empty((N, self.n)), np.empty((N, self.n)), np.zeros(1, np.int32)
         ind, dep = self._split(ind_u, dep_u)        # named: a temporary would be freed
-        code = self.lib.ld_forward_dynamics(ptr(self.params), N, ptr(t), ptr(q), ptr(u), ptr(tau), ptr(ind), ptr(dep),
+        code = self.lib.ld_forward_dynamics(ptr(self.params), N, thread_count(N, threads), ptr(t), ptr(q), ptr(u), ptr(tau), ptr(ind), ptr(dep),
                                             ptr(qd), ptr(ud), ptr(bad))
         return CODES[code], qd, ud, int(bad[0])
 
-    def inverse_dynamics(self, t, q, u, ud, ind_u, dep_u, cond_limit, growth_limit=None):
+    def inverse_dynamics(self, t, q, u, ud, ind_u, dep_u, cond_limit, growth_limit=None, threads=None):
         """``(code, τ (N, k), cond (N,), first bad sample, growth (N,), sign (N,))`` over N samples
         (eq. 19): cond the 1-norm condition of BᵀQ (limit ``cond_limit``), growth the partition's
         (limit ``growth_limit``, default the same), sign that of det Ĵ · det BᵀQ."""
@@ -227,12 +230,12 @@ class Library:
         tau, cond, bad = np.zeros((N, _sz(self.k))), np.full(N, np.nan), np.zeros(1, np.int32)
         ind, dep = self._split(ind_u, dep_u)
         growth, sign = np.full(N, np.inf), np.zeros(N)
-        code = self.lib.ld_inverse_dynamics(ptr(self.params), N, ptr(t), ptr(q), ptr(u), ptr(ud), ptr(ind), ptr(dep),
+        code = self.lib.ld_inverse_dynamics(ptr(self.params), N, thread_count(N, threads), ptr(t), ptr(q), ptr(u), ptr(ud), ptr(ind), ptr(dep),
                                             float(cond_limit if growth_limit is None else growth_limit),
                                             float(cond_limit), ptr(tau), ptr(cond), ptr(growth), ptr(sign), ptr(bad))
         return CODES[code], tau[:, :self.k], cond, int(bad[0]), growth, sign
 
-    def inverse_kinematics(self, t, qi, ui, udi, ind, dep, q0, tol=1e-12, cond_limit=1e10):
+    def inverse_kinematics(self, t, qi, ui, udi, ind, dep, q0, tol=1e-12, cond_limit=1e10, threads=None):
         """``(code, q, u, u̇ (N, n), |f| (N,), first bad sample, growth (N,), sign of det Ĵ (N,))`` by
         continuation from ``q0``
         (holonomic models: the independent coordinates are the independent speeds)."""
@@ -245,7 +248,7 @@ class Library:
         res, bad = np.zeros(N), np.zeros(1, np.int32)
         ind, dep = self._split(ind, dep, "coordinates")
         growth, sign = np.full(N, np.inf), np.zeros(N)
-        code = self.lib.ld_inverse_kinematics(ptr(self.params), N, ptr(t), ptr(qi), ptr(ui), ptr(udi), ptr(ind), ptr(dep),
+        code = self.lib.ld_inverse_kinematics(ptr(self.params), N, thread_count(N, threads), ptr(t), ptr(qi), ptr(ui), ptr(udi), ptr(ind), ptr(dep),
                                               float(tol), float(cond_limit), ptr(q), ptr(u), ptr(ud), ptr(res),
                                               ptr(growth), ptr(sign), ptr(bad))
         return CODES[code], q, u, ud, res, int(bad[0]), growth, sign

@@ -2,6 +2,9 @@
 #undef abs                /* the groups' spelling of fabs, which <stdlib.h> would clash with */
 #include <stdlib.h>
 #include <time.h>
+#ifdef LD_THREADS                /* defined by loopdyn's own build; the exported C is single-threaded */
+#include <pthread.h>
+#endif
 
 /* Each driver takes its work arrays from one heap allocation per call (the n x n ones overflowed
  * the stack near n = 270); WITH_WORK(type, name, init, call) runs init, then call, with name
@@ -14,6 +17,53 @@
         free(name);                                                    \
         return code_;                                                  \
     } while (0)
+
+/* --- the batched drivers over T threads --------------------------------------------------------
+ * The N samples are cut into T contiguous blocks, block k holding samples N k / T .. N (k+1) / T;
+ * each block runs the one-thread loop with its own work arrays.  A block stops at its first failing
+ * sample, so the failure of the lowest failing block is the first in sample order: the code and
+ * the sample one thread reports.  Samples are independent of each other, so every output is bit for
+ * bit that of one thread (after a failure, later samples are unspecified in both cases). */
+#define LD_MAX_THREADS 64
+
+typedef int (*ld_block_fn)(const void *args, int s0, int n, int *bad);
+typedef struct { ld_block_fn fn; const void *args; int s0, n, code, bad; } ld_block_t;
+
+static void *run_block(void *b_)
+{
+    ld_block_t *b = b_;
+    b->bad = -1;
+    b->code = b->fn(b->args, b->s0, b->n, &b->bad);
+    if (b->code && b->bad >= 0) b->bad += b->s0;
+    return NULL;
+}
+
+static int in_blocks(ld_block_fn fn, const void *args, int N, int T, int *bad)
+{
+    ld_block_t b[LD_MAX_THREADS];
+    T = T < 1 ? 1 : T > LD_MAX_THREADS ? LD_MAX_THREADS : T;
+    T = T > N ? (N > 0 ? N : 1) : T;
+    for (int k = 0; k < T; k++) {
+        const int s0 = (int)((long long)N * k / T), s1 = (int)((long long)N * (k + 1) / T);
+        b[k] = (ld_block_t){fn, args, s0, s1 - s0, LD_OK, -1};
+    }
+#ifdef LD_THREADS
+    pthread_t th[LD_MAX_THREADS];
+    int started[LD_MAX_THREADS] = {0};
+    for (int k = 1; k < T; k++) started[k] = !pthread_create(&th[k], NULL, run_block, &b[k]);
+    run_block(&b[0]);
+    for (int k = 1; k < T; k++) {
+        if (started[k]) pthread_join(th[k], NULL);
+        else run_block(&b[k]);           /* no thread to be had: the block runs here */
+    }
+#else
+    for (int k = 0; k < T; k++) run_block(&b[k]);
+#endif
+    for (int k = 0; k < T; k++)
+        if (b[k].code) { *bad = b[k].bad; return b[k].code; }
+    *bad = -1;
+    return LD_OK;
+}
 
 /* --- the right-hand side of eq. (20) for full (q, u), over N states (q̇, u̇ each N x LD_N) -------- */
 static int forward_dynamics(ld_work_t *w, int N, const double *t, const double *q, const double *u,
@@ -29,10 +79,25 @@ static int forward_dynamics(ld_work_t *w, int N, const double *t, const double *
     return LD_OK;
 }
 
-int ld_forward_dynamics(const double *p, int N, const double *t, const double *q, const double *u,
+typedef struct {
+    const double *p, *t, *q, *u, *tau;
+    const int *ind_u, *dep_u;
+    double *qd, *ud;
+} ld_fd_args_t;
+
+static int forward_block(const void *args, int s0, int n, int *bad)
+{
+    const ld_fd_args_t *a = args;
+    WITH_WORK(ld_work_t, w, w->p = a->p,
+              forward_dynamics(w, n, a->t + s0, a->q + s0 * LD_N, a->u + s0 * LD_N, a->tau + s0 * LD_K, a->ind_u,
+                               a->dep_u, a->qd + s0 * LD_N, a->ud + s0 * LD_N, bad));
+}
+
+int ld_forward_dynamics(const double *p, int N, int threads, const double *t, const double *q, const double *u,
                         const double *tau, const int *ind_u, const int *dep_u, double *qd, double *ud, int *bad)
 {
-    WITH_WORK(ld_work_t, w, w->p = p, forward_dynamics(w, N, t, q, u, tau, ind_u, dep_u, qd, ud, bad));
+    const ld_fd_args_t a = {p, t, q, u, tau, ind_u, dep_u, qd, ud};
+    return in_blocks(forward_block, &a, N, threads, bad);
 }
 
 /* The 1-norm (largest column sum) of an n x n matrix. */
@@ -97,12 +162,27 @@ static int inverse_dynamics(ld_id_work_t *w, int N, const double *t, const doubl
     return LD_OK;
 }
 
-int ld_inverse_dynamics(const double *p, int N, const double *t, const double *q, const double *u,
+typedef struct {
+    const double *p, *t, *q, *u, *ud;
+    const int *ind_u, *dep_u;
+    double growth_limit, cond_limit, *tau, *cond, *growth, *sign;
+} ld_id_args_t;
+
+static int inverse_block(const void *args, int s0, int n, int *bad)
+{
+    const ld_id_args_t *a = args;
+    WITH_WORK(ld_id_work_t, w, w->p = a->p,
+              inverse_dynamics(w, n, a->t + s0, a->q + s0 * LD_N, a->u + s0 * LD_N, a->ud + s0 * LD_N, a->ind_u,
+                               a->dep_u, a->growth_limit, a->cond_limit, a->tau + s0 * SZ(LD_K), a->cond + s0,
+                               a->growth + s0, a->sign + s0, bad));
+}
+
+int ld_inverse_dynamics(const double *p, int N, int threads, const double *t, const double *q, const double *u,
                         const double *ud, const int *ind_u, const int *dep_u, double growth_limit, double cond_limit,
                         double *tau, double *cond, double *growth, double *sign, int *bad)
 {
-    WITH_WORK(ld_id_work_t, w, w->p = p, inverse_dynamics(w, N, t, q, u, ud, ind_u, dep_u, growth_limit, cond_limit, tau, cond,
-                                                growth, sign, bad));
+    const ld_id_args_t a = {p, t, q, u, ud, ind_u, dep_u, growth_limit, cond_limit, tau, cond, growth, sign};
+    return in_blocks(inverse_block, &a, N, threads, bad);
 }
 
 /* --- inverse kinematics by continuation, then speeds and accelerations (eq. 12 and its rate) ---- */
@@ -157,10 +237,11 @@ static int inverse_kinematics(ld_ik_work_t *work, int N, const double *t, const 
     return LD_OK;
 }
 
-int ld_inverse_kinematics(const double *p, int N, const double *t, const double *qi, const double *ui,
+int ld_inverse_kinematics(const double *p, int N, int threads, const double *t, const double *qi, const double *ui,
                           const double *udi, const int *ind, const int *dep, double tol, double cond_limit,
                           double *q, double *u, double *ud, double *res, double *growth, double *sign, int *bad)
 {
+    (void)threads;
     WITH_WORK(ld_ik_work_t, w, w->chain.p = p, inverse_kinematics(w, N, t, qi, ui, udi, ind, dep, tol, cond_limit, q, u, ud, res, growth,
                                                   sign, bad));
 }

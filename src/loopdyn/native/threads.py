@@ -1,0 +1,44 @@
+"""How many threads a batched compiled call (inverse kinematics, inverse dynamics, the forward
+right-hand side) splits its samples over.
+
+The samples are cut into contiguous blocks, one per thread, each with its own work arrays; the
+results are bit for bit those of one thread whatever the count (``runtime.c``, ``in_blocks``).
+The count is the ``threads=`` keyword of the algorithms, else ``$LOOPDYN_THREADS``, else the
+cores this process may run on; below :data:`MIN_SAMPLES` samples per thread the default uses
+fewer threads, as starting one costs more than it saves there.
+"""
+from __future__ import annotations
+
+import os
+
+# starting and joining a thread costs ~30-60 µs here; the 2RSS+PPaP's ID gains that back from
+# ~150 samples on (benchmarks/run.py, thread table), so a default thread gets at least this many
+MIN_SAMPLES = 512
+
+
+def cores() -> int:
+    """Cores available to this process (its affinity mask, not the machine's count)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):            # not Linux
+        return os.cpu_count() or 1
+
+
+def thread_count(samples: int, threads: int | None = None) -> int:
+    """Threads for a batch of ``samples``: ``threads`` when given (at most one per sample), else
+    ``$LOOPDYN_THREADS`` or :func:`cores`, with at least :data:`MIN_SAMPLES` samples each."""
+    if threads is None:
+        env = os.environ.get("LOOPDYN_THREADS", "").strip()
+        wanted = _positive(env, "LOOPDYN_THREADS") if env else cores()
+        return max(1, min(wanted, samples // MIN_SAMPLES))
+    return max(1, min(_positive(threads, "threads"), samples))
+
+
+def _positive(value, name) -> int:
+    try:
+        n = int(value)
+    except (TypeError, ValueError):
+        n = 0
+    if n < 1 or (isinstance(value, float) and value != n):
+        raise ValueError(f"{name} must be a positive whole number of threads, got {value!r}")
+    return n
