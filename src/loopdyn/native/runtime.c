@@ -193,30 +193,51 @@ typedef struct {
     ld_factor_t F;
 } ld_ik_work_t;
 
-static int inverse_kinematics(ld_ik_work_t *work, int N, const double *t, const double *qi, const double *ui,
-                              const double *udi, const int *ind, const int *dep, double tol, double cond_limit,
-                              double *q, double *u, double *ud, double *res, double *growth_out, double *sign_out,
-                              int *bad)
+/* The arguments of one ld_inverse_kinematics call, and its path's segments (see below). */
+#define LD_IK_SEGMENT 256           /* samples per segment, at least */
+#define LD_IK_SEGMENTS 32           /* segments, at most */
+#define LD_IK_AGREE 1e-6            /* a segment's seeded start and the continuation's agree this well */
+typedef struct {
+    const double *p, *t, *qi, *ui, *udi;
+    const int *ind, *dep;
+    double tol, cond_limit, *q, *u, *ud, *res, *growth, *sign;
+    int S, start[LD_IK_SEGMENTS + 1], *code, *bad, *seeded;
+} ld_ik_args_t;
+
+/* The second-order Taylor step from (q, u, u̇) over dt: the continuation's guess, which keeps the branch. */
+static void taylor(double dt, const double *q, const double *u, const double *ud, double *out)
+{
+    for (int i = 0; i < LD_N; i++) out[i] = q[i] + dt * u[i] + 0.5 * dt * dt * ud[i];
+}
+
+/* Sample s's guess from sample s - 1 of the path (q, u, u̇ of a->q, a->u, a->ud) into out. */
+static void predict(const ld_ik_args_t *a, int s, double *out)
+{
+    taylor(a->t[s] - a->t[s - 1], a->q + (s - 1) * LD_N, a->u + (s - 1) * LD_N, a->ud + (s - 1) * LD_N, out);
+}
+
+/* Samples s0 .. s1-1 of the path in place: sample s0 from the guess q[s0], each later one from the
+ * Taylor step of the one before. */
+static int inverse_kinematics(ld_ik_work_t *work, const ld_ik_args_t *a, int s0, int s1, int *bad)
 {
     double *restrict J = work->J, *restrict w = work->w, *restrict V = work->V, *restrict wk = work->wk;
     double *restrict bias = work->bias, *restrict X = work->X;
     double *restrict rhs = work->rhs;
     ld_factor_t *F = &work->F;
-    for (int s = 0; s < N; s++) {
-        double *qs = q + s * LD_N, *us = u + s * LD_N, *uds = ud + s * LD_N, growth = 0.0;
+    const double *t = a->t, *qi = a->qi, *ui = a->ui, *udi = a->udi;
+    const int *ind = a->ind, *dep = a->dep;
+    for (int s = s0; s < s1; s++) {
+        double *qs = a->q + s * LD_N, *us = a->u + s * LD_N, *uds = a->ud + s * LD_N, growth = 0.0;
         *bad = s;
-        if (s) {        /* a second-order Taylor step from the previous sample keeps the branch */
-            const double dt = t[s] - t[s - 1];
-            for (int i = 0; i < LD_N; i++) qs[i] = qs[i - LD_N] + dt * us[i - LD_N] + 0.5 * dt * dt * uds[i - LD_N];
-        }
+        if (s > s0) predict(a, s, qs);
         for (int j = 0; j < LD_P; j++) qs[ind[j]] = qi[s * LD_P + j];
-        res[s] = 0.0;
-        if (LD_MH && newton(&work->chain, qs, t[s], dep, tol, 50, res + s, 100.0 * tol)) return LD_NEWTON;
+        a->res[s] = 0.0;
+        if (LD_MH && newton(&work->chain, qs, t[s], dep, a->tol, 50, a->res + s, 100.0 * a->tol)) return LD_NEWTON;
         ld_velocity(qs, t[s], work->chain.p, J, w, V, wk);
         if (LD_M && eliminate(LD_M, J, w, ind, dep, X, &growth, F)) return LD_SINGULAR;
-        growth_out[s] = LD_M ? growth : 1.0;
-        sign_out[s] = LD_M ? factor_sign(F) : 1.0;
-        if (!(growth < cond_limit)) return LD_CONDITION;
+        a->growth[s] = LD_M ? growth : 1.0;
+        a->sign[s] = LD_M ? factor_sign(F) : 1.0;
+        if (!(growth < a->cond_limit)) return LD_CONDITION;
         for (int j = 0; j < LD_P; j++) { us[ind[j]] = ui[s * LD_P + j]; uds[ind[j]] = udi[s * LD_P + j]; }
         for (int i = 0; i < LD_M; i++) {
             double v = X[i * (LD_P + 1) + LD_P];
@@ -237,13 +258,84 @@ static int inverse_kinematics(ld_ik_work_t *work, int N, const double *t, const 
     return LD_OK;
 }
 
+/* Segments k0 .. k0+nk-1 that have a seeded start (a block of in_blocks): each continues from
+ * its first sample, already solved, to its end; its code and failing sample are kept. */
+static int ik_segments(const void *args, int k0, int nk, int *bad)
+{
+    const ld_ik_args_t *a = args;
+    ld_ik_work_t *w = malloc(sizeof(ld_ik_work_t));
+    if (!w) return LD_MEMORY;
+    w->chain.p = a->p;
+    for (int k = k0; k < k0 + nk; k++) {
+        const int s = a->start[k] + 1;
+        if (!a->seeded[k] || s >= a->start[k + 1]) continue;
+        predict(a, s, a->q + s * LD_N);
+        a->code[k] = inverse_kinematics(w, a, s, a->start[k + 1], a->bad + k);
+    }
+    free(w);
+    *bad = -1;
+    return LD_OK;
+}
+
+/* Whether segment k's seeded first sample is where the continuation from the end of segment k-1
+ * goes: Newton from the Taylor step (in guess) lands within LD_IK_AGREE of it. */
+static int continues(ld_ik_work_t *w, const ld_ik_args_t *a, int k, double *guess)
+{
+    const int s = a->start[k];
+    const double *qs = a->q + s * LD_N;
+    double r = 0.0;
+    for (int j = 0; j < LD_P; j++) guess[a->ind[j]] = a->qi[s * LD_P + j];
+    if (LD_MH && newton(&w->chain, guess, a->t[s], a->dep, a->tol, 50, &r, 100.0 * a->tol)) return 0;
+    for (int i = 0; i < LD_N; i++)
+        if (!(fabs(guess[i] - qs[i]) <= LD_IK_AGREE * (1.0 + fabs(qs[i])))) return 0;
+    return 1;
+}
+
+/* The whole path.  It is cut into S segments, S fixed by N alone (one below 2 LD_IK_SEGMENT
+ * samples: then this is the plain continuation).  Each segment's first sample is seeded, in
+ * order, by a Taylor step from the previous segment's first; the segments then continue in
+ * parallel (T threads); then, in order, each segment whose start is not where the continuation
+ * from its predecessor's end goes, or that failed, is solved again by that continuation.  So the
+ * result does not depend on T (bit for bit), every sample is on the branch the continuation
+ * keeps, and a failure is the first in sample order with the continuation's own code. */
+static int inverse_path(ld_ik_work_t *w, ld_ik_args_t *a, int T, int *bad)
+{
+    double guess[LD_N];
+    int code = LD_OK;
+    for (int k = 0; k < a->S; k++) a->seeded[k] = 0, a->code[k] = LD_OK;
+    for (int k = 0; k < a->S; k++) {            /* the seeds, one sample each */
+        const int s = a->start[k], r = k ? a->start[k - 1] : 0;
+        if (k) taylor(a->t[s] - a->t[r], a->q + r * LD_N, a->u + r * LD_N, a->ud + r * LD_N, a->q + s * LD_N);
+        code = inverse_kinematics(w, a, s, s + 1, bad);
+        if (code && !k) return code;            /* the first sample fails as in any continuation */
+        if (code) break;
+        a->seeded[k] = 1;
+    }
+    code = in_blocks(ik_segments, a, a->S, T, bad);
+    if (code) return code;
+    for (int k = 0; k < a->S; k++) {            /* in order: each start checked against the path before it */
+        const int s = a->start[k];
+        if (k) predict(a, s, guess);
+        if (k && (!a->seeded[k] || a->code[k] || !continues(w, a, k, guess))) {
+            predict(a, s, a->q + s * LD_N);
+            a->code[k] = inverse_kinematics(w, a, s, a->start[k + 1], a->bad + k);
+        }
+        if (a->code[k]) { *bad = a->bad[k]; return a->code[k]; }
+    }
+    *bad = -1;
+    return LD_OK;
+}
+
 int ld_inverse_kinematics(const double *p, int N, int threads, const double *t, const double *qi, const double *ui,
                           const double *udi, const int *ind, const int *dep, double tol, double cond_limit,
                           double *q, double *u, double *ud, double *res, double *growth, double *sign, int *bad)
 {
-    (void)threads;
-    WITH_WORK(ld_ik_work_t, w, w->chain.p = p, inverse_kinematics(w, N, t, qi, ui, udi, ind, dep, tol, cond_limit, q, u, ud, res, growth,
-                                                  sign, bad));
+    int code_k[LD_IK_SEGMENTS], bad_k[LD_IK_SEGMENTS], seeded[LD_IK_SEGMENTS];
+    ld_ik_args_t a = {p, t, qi, ui, udi, ind, dep, tol, cond_limit, q, u, ud, res, growth, sign,
+                      0, {0}, code_k, bad_k, seeded};
+    a.S = N / LD_IK_SEGMENT < 2 ? 1 : N / LD_IK_SEGMENT > LD_IK_SEGMENTS ? LD_IK_SEGMENTS : N / LD_IK_SEGMENT;
+    for (int k = 0; k <= a.S; k++) a.start[k] = (int)((long long)N * k / a.S);
+    WITH_WORK(ld_ik_work_t, w, w->chain.p = p, inverse_path(w, &a, threads, bad));
 }
 
 /* --- direct dynamics: DOP853 on y = [q_ind, u_ind] of one partition ----------------------------- */

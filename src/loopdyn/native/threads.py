@@ -3,12 +3,14 @@ right-hand side) splits its samples over.
 
 The samples are cut into contiguous blocks, one per thread, each with its own work arrays; the
 results are bit for bit those of one thread whatever the count (``runtime.c``, ``in_blocks``).
-The count is the ``threads=`` keyword of the algorithms, else ``$LOOPDYN_THREADS``, else the
+The count is the ``threads=`` keyword of the algorithms (:func:`takes_threads`), else ``$LOOPDYN_THREADS``, else the
 cores this process may run on; below :data:`MIN_SAMPLES` samples per thread the default uses
 fewer threads, as starting one costs more than it saves there.
 """
 from __future__ import annotations
 
+import contextvars
+import functools
 import os
 
 # starting and joining a thread costs ~30-60 µs here; the 2RSS+PPaP's ID gains that back from
@@ -24,9 +26,38 @@ def cores() -> int:
         return os.cpu_count() or 1
 
 
+# the ``threads=`` of the algorithm running, for the compiled calls it makes (None: the default)
+_ASKED = contextvars.ContextVar("loopdyn_threads", default=None)
+
+_NOTE = """
+    ``threads``: how many threads the compiled batch splits its samples over (same results bit
+    for bit; default ``$LOOPDYN_THREADS``, else the cores available, fewer for small batches)."""
+
+
+def takes_threads(algorithm):
+    """``algorithm(model, ...)`` also taking ``threads=``, which every batched compiled call
+    made during it uses."""
+
+    @functools.wraps(algorithm)
+    def run(*args, threads=None, **kw):
+        if threads is None:
+            return algorithm(*args, **kw)
+        _positive(threads, "threads")
+        token = _ASKED.set(threads)
+        try:
+            return algorithm(*args, **kw)
+        finally:
+            _ASKED.reset(token)
+
+    run.__doc__ = (algorithm.__doc__ or "").rstrip() + "\n" + _NOTE
+    return run
+
+
 def thread_count(samples: int, threads: int | None = None) -> int:
-    """Threads for a batch of ``samples``: ``threads`` when given (at most one per sample), else
-    ``$LOOPDYN_THREADS`` or :func:`cores`, with at least :data:`MIN_SAMPLES` samples each."""
+    """Threads for a batch of ``samples``: ``threads`` (or that of the running algorithm's
+    ``threads=``) when given, at most one per sample; else ``$LOOPDYN_THREADS`` or
+    :func:`cores`, with at least :data:`MIN_SAMPLES` samples each."""
+    threads = _ASKED.get() if threads is None else threads
     if threads is None:
         env = os.environ.get("LOOPDYN_THREADS", "").strip()
         wanted = _positive(env, "LOOPDYN_THREADS") if env else cores()

@@ -8,6 +8,7 @@ from scipy.interpolate import CubicSpline
 
 from ..errors import AssemblyError, LimitError, SingularConfigurationError, UnderactuatedError
 from ..native.library import native
+from ..native.threads import takes_threads
 from ..numerics import newton
 from . import singular
 from .assembly import assemble
@@ -68,6 +69,7 @@ class InverseDynamicsResult(Tabular):
 
 
 @takes_params
+@takes_threads
 def inverse_kinematics(model, trajectory, times, q_guess=None, progress=None, allow_singular=False,
                        cond_limit=GROWTH_LIMIT, allow_limits=False) -> KinematicsResult:
     """Solve all coordinates, speeds and accelerations along ``trajectory`` sampled at ``times``.
@@ -145,6 +147,7 @@ def _first_violation(kind, names, units, x, lo, hi, times, allow) -> np.ndarray:
 
 
 @takes_params
+@takes_threads
 def inverse_dynamics(model, t, q=None, u=None, ud=None, independent=None, cond_limit=GROWTH_LIMIT,
                      allow_singular=False, growth_limit=GROWTH_LIMIT, allow_limits=False,
                      reactions=False) -> InverseDynamicsResult:
