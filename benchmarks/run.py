@@ -35,7 +35,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 import loopdyn as ld  # noqa: E402
 from loopdyn.cache import cached_model  # noqa: E402
 from loopdyn.native.library import native, ptr  # noqa: E402
-from loopdyn.solve.partition import choose_independent, complement, default_independent, partition  # noqa: E402
+from loopdyn.solve.partition import (choose_independent, complement, default_independent, partition,  # noqa: E402
+                                     resolve_indices)
 from sympy_route import SympyModel  # noqa: E402
 
 MECHANISMS = {
@@ -342,6 +343,70 @@ def growth(sizes, samples):
     return rows
 
 
+def wall_and_cpu(fns, repeat=5, number=1):
+    """Median (wall, process CPU summed over threads) [s] of one call of each of ``fns``, in turn."""
+    out = [[] for _ in fns]
+    for _ in range(repeat):
+        for k, fn in enumerate(fns):
+            w0, c0 = time.perf_counter(), time.process_time()
+            for _ in range(number):
+                fn()
+            out[k].append(((time.perf_counter() - w0) / number, (time.process_time() - c0) / number))
+    return [tuple(statistics.median(x[i] for x in s) for i in (0, 1)) for s in out]
+
+
+def thread_scaling(samples, sizes):
+    """The batched compiled calls of the 2RSS+PPaP (IK, ID, RHS) over 1 and 2 threads at
+    ``samples`` samples, and ID, RHS at the batch ``sizes`` (where threading starts to pay: the
+    break-even the default's MIN_SAMPLES rests on).  Per row the wall time per sample and its
+    ratio, and the CPU time summed over the threads: 2 x CPU(1) / CPU(2) is the ratio an idle
+    machine gives with perfect balance (what threading costs in work), which a busy machine's wall
+    times cannot show.  Results must be equal bit for bit; the load average is printed beside."""
+    from loopdyn.native.threads import cores
+    mech = ld.examples.rss_ppap(friction=False)
+    model = ld.compile(ld.derive(mech))
+    lib = native(model)
+    spec = mech.trajectories["reference"]
+    traj = ld.Trajectory.from_spec(spec, mech.t)
+
+    def calls(N):
+        t = np.linspace(0.0, spec.duration, N)
+        ind_q = resolve_indices(model, traj.names)
+        free = complement(model.n, ind_q)
+        qi, ui, udi = traj.sample(t)
+        kin = ld.inverse_kinematics(model, traj, t, threads=1)
+        ind = default_independent(model, kin.q[0], t[0])
+        dep = complement(model.n, ind)
+        tau = ld.inverse_dynamics(model, kin, independent=[model.coordinate_names[i] for i in ind], threads=1).tau
+        return {"IK": lambda T: lib.inverse_kinematics(t, qi, ui, udi, ind_q, free, kin.q[0], threads=T),
+                "ID": lambda T: lib.inverse_dynamics(t, kin.q, kin.u, kin.ud, ind, dep, 1e10, threads=T),
+                "RHS": lambda T: lib.forward_dynamics(t, kin.q, kin.u, tau, ind, dep, threads=T)}
+
+    rows = []
+    for N in [samples, *sizes]:
+        for name, call in calls(N).items():
+            if name == "IK" and N != samples:
+                continue
+            outs = [call(T) for T in (1, 2)]
+            equal = all(np.array_equal(a, b, equal_nan=True) for a, b in zip(outs[0][1:], outs[1][1:]))
+            (w1, c1), (w2, c2) = wall_and_cpu([lambda: call(1), lambda: call(2)], 7, max(1, 2000 // N))
+            rows.append(dict(algorithm=name, N=N, equal=equal, us_1=w1 / N * 1e6, us_2=w2 / N * 1e6, ratio_2=w1 / w2,
+                             cpu_us_1=c1 / N * 1e6, cpu_us_2=c2 / N * 1e6, idle_estimate_2=2 * c1 / c2))
+    return dict(cores=cores(), load=os.getloadavg(), rows=rows)
+
+
+def thread_table(scaling) -> str:
+    lines = [f"Threads (2RSS+PPaP, {scaling['cores']} cores available, load average "
+             f"{scaling['load'][0]:.2f}: the wall ratio means something on an idle machine only)",
+             f"{'algorithm':<10}{'N':>7}{'wall us 1 thr':>15}{'2 thr':>8}{'ratio':>7}{'CPU us 1 thr':>14}{'2 thr':>8}"
+             f"{'idle est.':>11}  equal bit for bit"]
+    for r in scaling["rows"]:
+        lines.append(f"{r['algorithm']:<10}{r['N']:>7}{r['us_1']:>15.3f}{r['us_2']:>8.3f}{r['ratio_2']:>7.2f}"
+                     f"{r['cpu_us_1']:>14.3f}{r['cpu_us_2']:>8.3f}{r['idle_estimate_2']:>11.2f}  "
+                     f"{'yes' if r['equal'] else 'NO'}")
+    return "\n".join(lines) + "\n"
+
+
 def table(results, rows):
     def ratio(a, b):
         return f"{a / b:7.1f}x" if b and np.isfinite(a) else "    n/a"
@@ -428,6 +493,7 @@ def main(argv=None):
     ap.add_argument("--json", type=Path, help="also write the figures here")
     args = ap.parse_args(argv)
     warnings.filterwarnings("ignore", category=RuntimeWarning)     # SymPy's LU route dividing by zero
+    os.environ["LOOPDYN_THREADS"] = "1"     # the one-core figures; the thread table asks for its counts
     samples = 500 if args.quick else 10_000
     names = ["five_bar", "rss_ppap"] if args.quick else list(MECHANISMS)
     solvers = ["CRAMER"] if args.quick else ["LU", "CRAMER"]
@@ -452,11 +518,14 @@ def main(argv=None):
     except ImportError:
         print("MuJoCo is not installed (pip install loopdyn[bench]): its column is left out", file=sys.stderr)
     rows = growth([2, 5] if args.quick else [2, 5, 10, 20, 40], samples)
+    scaling = thread_scaling(samples, [64, 256] if args.quick else [32, 64, 128, 256, 512, 1024, 4096])
     print(table(results, rows))
     print(peer_table(peers, results))
+    print(thread_table(scaling))
     if args.json:
         args.json.write_text(json.dumps({"machine": platform.platform(), "quick": args.quick, "mechanisms": results,
-                                         "peers": peers, "growth": rows}, indent=1, default=float))
+                                         "peers": peers, "growth": rows,
+                                         "threads": scaling}, indent=1, default=float))
     return 0
 
 

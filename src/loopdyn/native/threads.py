@@ -13,9 +13,10 @@ import contextvars
 import functools
 import os
 
-# starting and joining a thread costs ~30-60 µs here; the 2RSS+PPaP's ID gains that back from
-# ~150 samples on (benchmarks/run.py, thread table), so a default thread gets at least this many
-MIN_SAMPLES = 512
+# a second thread costs 40-80 µs of processor time to start and join (measured under load,
+# benchmarks/run.py's thread table) and saves half the batch: with the 2RSS+PPaP's 0.7-1.7 µs per
+# sample that pays from ~50-120 samples on; a default thread gets twice that, at least
+MIN_SAMPLES = 256
 
 
 def cores() -> int:
