@@ -13,10 +13,12 @@ import contextvars
 import functools
 import os
 
-# a second thread costs 40-80 µs of processor time to start and join (measured under load,
-# benchmarks/run.py's thread table) and saves half the batch: with the 2RSS+PPaP's 0.7-1.7 µs per
-# sample that pays from ~50-120 samples on; a default thread gets twice that, at least
-MIN_SAMPLES = 256
+# a second thread costs 40-80 µs of processor time to start and join and saves half the batch:
+# with the 2RSS+PPaP's 0.7-1.7 µs per sample that pays from ~50-120 samples on an idle machine.
+# On a busy one the new thread waits for a core, and two threads were slower than one up to
+# ~4,000 samples (benchmarks/run.py's thread table, load 1.5-5 on 2 cores): a default thread gets
+# this many samples at least
+MIN_SAMPLES = 1024
 
 
 def cores() -> int:
