@@ -5,7 +5,7 @@
  * groups' sin, cos, pow follow the type of their arguments.
  */
 /* LU with partial pivoting in place (LAPACK's row swaps over whole rows). */
-LD_KERNEL static int R(lu)(int n, real *a, int *piv)
+LD_KERNEL static LD_INLINE int R(lu)(int n, real *a, int *piv)
 {
     for (int k = 0; k < n; k++) {
         int p = k;
@@ -28,7 +28,7 @@ LD_KERNEL static int R(lu)(int n, real *a, int *piv)
 }
 
 /* Solve with the factors of lu() for nrhs right-hand sides stored row-major in b (n x nrhs). */
-LD_KERNEL static void R(lu_solve)(int n, const real *a, const int *piv, real *b, int nrhs)
+LD_KERNEL static LD_INLINE void R(lu_solve)(int n, const real *a, const int *piv, real *b, int nrhs)
 {
     for (int k = 0; k < n; k++)
         if (piv[k] != k)
@@ -44,6 +44,17 @@ LD_KERNEL static void R(lu_solve)(int n, const real *a, const int *piv, real *b,
         for (int j = 0; j < nrhs; j++) b[i * nrhs + j] /= a[i * n + i];
     }
 }
+
+/* lu() and lu_solve() not inlined, for the whole stacked system of eq. (20): at its size (LD_N)
+ * an inlined copy only makes the build slower (the N = 10 four-bar 1.5 -> 2.1 s) */
+#if defined(__GNUC__)
+__attribute__((noinline))
+#endif
+static int R(lu_stacked)(real *a, int *piv) { return R(lu)(LD_N, a, piv); }
+#if defined(__GNUC__)
+__attribute__((noinline))
+#endif
+static void R(lu_solve_stacked)(const real *a, const int *piv, real *b) { R(lu_solve)(LD_N, a, piv, b, 1); }
 
 static real R(max_abs)(int n, const real *x)
 {
@@ -194,8 +205,8 @@ static int R(accelerations)(R(ld_work_t) *work, const real *q, const real *u, re
         for (int c = 0; c < LD_N; c++) A[(LD_P + i) * LD_N + c] = J[i * LD_N + c];
         ud[LD_P + i] = -bias[i];
     }
-    if (R(lu)(LD_N, A, piv)) return LD_SINGULAR;
-    R(lu_solve)(LD_N, A, piv, ud, 1);
+    if (R(lu_stacked)(A, piv)) return LD_SINGULAR;
+    R(lu_solve_stacked)(A, piv, ud);
     for (int i = 0; i < LD_N; i++) {
         real s = wk[i];
         for (int j = 0; j < LD_N; j++) s += V[i * LD_N + j] * u[j];

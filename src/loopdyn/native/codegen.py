@@ -79,11 +79,13 @@ def c_source(model, functions: dict) -> str:
             f"#define LD_N {model.n}", f"#define LD_M {model.m}", f"#define LD_MH {model.m_h}",
             f"#define LD_K {model.k}", _text("runtime.h")]
     chain = _text("chain.c")
-    for real, name, eps, group, names in (("double", "name", "DBL_EPSILON", "", NATIVE_GROUPS),
-                                          ("long double", "name##_x", "LDBL_EPSILON", "LD_SELDOM", PRECISE_GROUPS)):
+    for real, name, eps, group, inline, names in (
+            ("double", "name", "DBL_EPSILON", "", "LD_HOT", NATIVE_GROUPS),
+            ("long double", "name##_x", "LDBL_EPSILON", "LD_SELDOM", "", PRECISE_GROUPS)):
         head += [f"#define real {real}", f"#define R(name) {name}", f"#define REAL_EPSILON {eps}",
-                 f"#define LD_GROUP {group}", _PRECISION_HELPERS, *(functions[g] for g in names), chain,
-                 "#undef real", "#undef R", "#undef REAL_EPSILON", "#undef LD_GROUP"]
+                 f"#define LD_GROUP {group}", f"#define LD_INLINE {inline}", _PRECISION_HELPERS,
+                 *(functions[g] for g in names), chain,
+                 "#undef real", "#undef R", "#undef REAL_EPSILON", "#undef LD_GROUP", "#undef LD_INLINE"]
     return "\n".join(head + _dop853_tables()) + "\n" + _text("runtime.c")
 
 

@@ -23,6 +23,14 @@
 #define LD_KERNEL
 #define LD_SELDOM
 #endif
+/* the LU and its solves inlined where the double chain calls them, so each is compiled for its
+ * caller's constant size (the 2RSS+PPaP's inverse dynamics 10 % faster, same numbers bit for
+ * bit); not in the long double copy, which would only build slower */
+#if defined(__GNUC__)
+#define LD_HOT __attribute__((always_inline)) inline
+#else
+#define LD_HOT
+#endif
 /* what only inverse kinematics calls, in double: its long double copy is never called, and
  * -Wall would reject it in the exported library (loopdyn.io.export_c) */
 #if defined(__GNUC__)
