@@ -1,0 +1,78 @@
+"""How many threads a batched compiled call (inverse kinematics, inverse dynamics, the forward
+right-hand side) splits its samples over.
+
+The samples are cut into contiguous blocks, one per thread, each with its own work arrays; the
+results are bit for bit those of one thread whatever the count (``runtime.c``, ``in_blocks``).
+The count is the ``threads=`` keyword of the algorithms (:func:`takes_threads`), else ``$LOOPDYN_THREADS``, else the
+cores this process may run on; below :data:`MIN_SAMPLES` samples per thread the default uses
+fewer threads, as starting one costs more than it saves there.
+"""
+from __future__ import annotations
+
+import contextvars
+import functools
+import os
+
+# a second thread costs 40-80 µs of processor time to start and join and saves half the batch:
+# with the 2RSS+PPaP's 0.7-1.7 µs per sample that pays from ~50-120 samples on an idle machine.
+# On a busy one the new thread waits for a core, and two threads were slower than one up to
+# ~4,000 samples (benchmarks/run.py's thread table, load 1.5-5 on 2 cores): a default thread gets
+# this many samples at least
+MIN_SAMPLES = 1024
+
+
+def cores() -> int:
+    """Cores available to this process (its affinity mask, not the machine's count)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):            # not Linux
+        return os.cpu_count() or 1
+
+
+# the ``threads=`` of the algorithm running, for the compiled calls it makes (None: the default)
+_ASKED = contextvars.ContextVar("loopdyn_threads", default=None)
+
+_NOTE = """
+    ``threads``: how many threads the compiled batch splits its samples over (same results bit
+    for bit; default ``$LOOPDYN_THREADS``, else the cores available, fewer for small batches)."""
+
+
+def takes_threads(algorithm):
+    """``algorithm(model, ...)`` also taking ``threads=``, which every batched compiled call
+    made during it uses."""
+
+    @functools.wraps(algorithm)
+    def run(*args, threads=None, **kw):
+        if threads is None:
+            return algorithm(*args, **kw)
+        _positive(threads, "threads")
+        token = _ASKED.set(threads)
+        try:
+            return algorithm(*args, **kw)
+        finally:
+            _ASKED.reset(token)
+
+    run.__doc__ = (algorithm.__doc__ or "").rstrip() + "\n" + _NOTE
+    return run
+
+
+def thread_count(samples: int, threads: int | None = None) -> int:
+    """Threads for a batch of ``samples``: ``threads`` (or that of the running algorithm's
+    ``threads=``) when given, at most one per sample; else ``$LOOPDYN_THREADS`` or
+    :func:`cores`, with at least :data:`MIN_SAMPLES` samples each."""
+    threads = _ASKED.get() if threads is None else threads
+    if threads is None:
+        env = os.environ.get("LOOPDYN_THREADS", "").strip()
+        wanted = _positive(env, "LOOPDYN_THREADS") if env else cores()
+        return max(1, min(wanted, samples // MIN_SAMPLES))
+    return max(1, min(_positive(threads, "threads"), samples))
+
+
+def _positive(value, name) -> int:
+    try:
+        n = int(value)
+    except (TypeError, ValueError):
+        n = 0
+    if n < 1 or (isinstance(value, float) and value != n):
+        raise ValueError(f"{name} must be a positive whole number of threads, got {value!r}")
+    return n
