@@ -5,7 +5,7 @@ import pytest
 
 import loopdyn as ld
 from loopdyn.native.library import native
-from loopdyn.native.threads import MIN_SAMPLES, cores, thread_count
+from loopdyn.native.threads import MIN_SAMPLES, cores, one_thread, thread_count
 from loopdyn.solve.partition import complement, default_independent, resolve_indices
 
 N = 3000                     # 11 segments of the inverse kinematics' path, blocks of 1000 per thread
@@ -84,7 +84,11 @@ def test_thread_count_from_keyword_environment_and_cores(monkeypatch):
     assert thread_count(10 ** 6) == 3
     for wrong in ("0", "two"):
         monkeypatch.setenv("LOOPDYN_THREADS", wrong)
-        with pytest.raises(ValueError, match="LOOPDYN_THREADS"):
+        with pytest.raises(ld.ModelError, match="LOOPDYN_THREADS"):
             thread_count(10 ** 6)
-    with pytest.raises(ValueError, match="threads"):
+    with pytest.raises(ld.ModelError, match="threads"):
         thread_count(100, threads=0)
+    monkeypatch.setenv("LOOPDYN_THREADS", "3")
+    with one_thread():                            # a sweep's chunk: the designs take the cores
+        assert thread_count(10 ** 6) == 1 and thread_count(10 ** 6, threads=2) == 2
+    assert thread_count(10 ** 6) == 3

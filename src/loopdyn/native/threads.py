@@ -13,6 +13,8 @@ import contextvars
 import functools
 import os
 
+from ..errors import ModelError
+
 # a second thread costs 40-80 µs of processor time to start and join and saves half the batch:
 # with the 2RSS+PPaP's 0.7-1.7 µs per sample that pays from ~50-120 samples on an idle machine.
 # On a busy one the new thread waits for a core, and two threads were slower than one up to
@@ -37,6 +39,23 @@ _NOTE = """
     for bit; default ``$LOOPDYN_THREADS``, else the cores available, fewer for small batches)."""
 
 
+def one_thread():
+    """A context in which batched compiled calls use one thread unless told otherwise: for work
+    already spread over processes (a sweep's chunks), where more would oversubscribe the cores."""
+    return _Scoped(1)
+
+
+class _Scoped:
+    def __init__(self, threads):
+        self.threads, self.token = threads, None
+
+    def __enter__(self):
+        self.token = _ASKED.set(self.threads)
+
+    def __exit__(self, *exc):
+        _ASKED.reset(self.token)
+
+
 def takes_threads(algorithm):
     """``algorithm(model, ...)`` also taking ``threads=``, which every batched compiled call
     made during it uses."""
@@ -45,12 +64,8 @@ def takes_threads(algorithm):
     def run(*args, threads=None, **kw):
         if threads is None:
             return algorithm(*args, **kw)
-        _positive(threads, "threads")
-        token = _ASKED.set(threads)
-        try:
+        with _Scoped(_positive(threads, "threads")):
             return algorithm(*args, **kw)
-        finally:
-            _ASKED.reset(token)
 
     run.__doc__ = (algorithm.__doc__ or "").rstrip() + "\n" + _NOTE
     return run
@@ -74,5 +89,5 @@ def _positive(value, name) -> int:
     except (TypeError, ValueError):
         n = 0
     if n < 1 or (isinstance(value, float) and value != n):
-        raise ValueError(f"{name} must be a positive whole number of threads, got {value!r}")
+        raise ModelError(f"{name} must be a positive whole number of threads, got {value!r}")
     return n

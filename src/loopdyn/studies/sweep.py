@@ -17,6 +17,7 @@ import time
 
 import numpy as np
 
+from ..native.threads import one_thread
 from ..errors import (AssemblyError, LimitError, LoopdynError, ModelError, SingularConfigurationError,
                       UnderactuatedError)
 from .designs import design_table
@@ -58,7 +59,12 @@ def run_chunk(shipped: Shipped, job, prepared, names, values) -> list:
     """Rows ``(metrics, status, message, wall time [s])`` of the designs ``values``
     (c, len(names)): the batched assembly once, then the task per design (``prepared`` what
     ``job.prepare`` gave).  The wall time is the design's own plus its share of the chunk's
-    common work."""
+    common work.  One thread per batched call: the designs are what a sweep spreads over cores."""
+    with one_thread():
+        return _run_chunk(shipped, job, prepared, names, values)
+
+
+def _run_chunk(shipped, job, prepared, names, values) -> list:
     t0 = time.perf_counter()
     model = shipped.model()
     try:
