@@ -492,15 +492,16 @@ def cmd_simulate(args) -> int:
             raise BadInput(f"no simulation {name!r} in {mech.name!r} "
                            f"(simulations: {', '.join(mech.simulations) or 'none'})")
         spec = mech.simulations[name]
+    _inputs_options(args, spec)
     out = _outputs(args, f"{mech.name}_simulation.csv")
-    duration = _duration(args.duration, spec.duration if spec else 1.0)
-    times = _times(duration, args.dt)
     model = _numeric(console, mech)
     coords = model.coordinate_names
     initial = {**(spec.initial if spec else {}), **_numbers(args.initial, mech, coords, "--initial")}
     speeds = {**(spec.speeds if spec else {}), **_numbers(args.speed, mech, coords, "--speed")}
     inputs = {**(spec.inputs if spec else {}), **_assignments(args.input, mech, model.input_names, "--input")}
     tau = _inputs_from(args, model) if args.inputs_from else input_function(model, inputs)
+    duration = _duration(args.duration, tau.span[1] if args.inputs_from else spec.duration if spec else 1.0)
+    times = _times(duration, args.dt)
     try:
         res = console.run(f"direct dynamics over {duration:g} s", simulate, model, (0.0, duration),
                           initial or None, speeds or None, tau=tau, t_eval=times, progress=console.say,
@@ -526,12 +527,21 @@ def cmd_simulate(args) -> int:
     return 0 if res.status == "finished" else _RUN_FAILED
 
 
+def _inputs_options(args, spec) -> None:
+    """Refuse the --inputs-from options that would be ignored or would ignore something."""
+    if not args.inputs_from and (args.inputs_kind or args.inputs_hold):
+        raise BadInput(f"{'--inputs-kind' if args.inputs_kind else '--inputs-hold'} applies to --inputs-from only")
+    if args.inputs_from and spec is not None and spec.inputs:
+        raise BadInput(f"--inputs-from: the simulation's inputs ({', '.join(spec.inputs)}) would be replaced; "
+                       f"give --inputs-from without --simulation, or not at all")
+
+
 def _inputs_from(args, model):
     """``--inputs-from tau.csv``: the inputs interpolated through a table (t and every input)."""
     from .control import inputs_from_csv
     if args.input:
         raise BadInput("--inputs-from: give it instead of --input, not with it")
-    return inputs_from_csv(model, args.inputs_from, kind=args.inputs_kind)
+    return inputs_from_csv(model, args.inputs_from, kind=args.inputs_kind or "cubic_spline", hold=args.inputs_hold)
 
 
 def cmd_plot(args) -> int:
@@ -939,11 +949,15 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--inputs-from", metavar="CSV",
                    help="inputs from a table: columns t [s] and every input (units in brackets optional, "
                         "e.g. 'tau1 [N m]'; coordinate and speed columns ignored), interpolated")
-    s.add_argument("--inputs-kind", choices=("cubic_spline", "linear"), default="cubic_spline",
-                   help="interpolation of --inputs-from (default: %(default)s)")
+    s.add_argument("--inputs-kind", choices=("cubic_spline", "linear"),
+                   help="interpolation of --inputs-from (default: cubic_spline)")
+    s.add_argument("--inputs-hold", action="store_true",
+                   help="--inputs-from: hold the table's end values when the run goes past its times "
+                        "(default: refuse)")
     s.add_argument("--project", action="store_true",
                    help="move inconsistent --initial/--speed values onto the constraints (default: refuse them)")
-    s.add_argument("--duration", type=float, help="seconds (default: the simulation's)")
+    s.add_argument("--duration", type=float,
+                   help="seconds (default: the --inputs-from table's last time, else the simulation's, else 1)")
     s.add_argument("--dt", type=float, default=1e-2,
                    help=f"output step [s] (default: %(default)s; at most {MAX_SAMPLES:,} samples)")
     s.add_argument("--max-nfev", type=int, default=MAX_NFEV, metavar="N",

@@ -5,7 +5,6 @@ of the independent coordinates, which is what :meth:`Trajectory.sample` returns.
 """
 from __future__ import annotations
 
-import csv
 import functools
 from dataclasses import dataclass
 from pathlib import Path
@@ -163,32 +162,6 @@ def _spline(t, X, bc_type):
 
 def _read_table(path: Path) -> tuple:
     """Header and (rows, columns) float array of a CSV file; a second row of units is skipped."""
-    try:
-        with path.open(newline="", encoding="utf-8") as handle:
-            rows = [r for r in csv.reader(handle) if r]
-    except OSError as exc:
-        raise ModelError(f"{path}: cannot read: {exc.strerror}") from None
-    except (UnicodeDecodeError, csv.Error) as exc:
-        raise ModelError(f"{path}: not a CSV text file ({exc})") from None
-    if len(rows) < 2:
-        raise ModelError(f"{path}: expected a header and at least two rows of numbers")
-    header = [h.strip() for h in rows[0]]
-    body = rows[1:]
-    if body and not _numeric(body[0]):
-        body = body[1:]                                   # a row of units
-    out = []
-    for k, row in enumerate(body):
-        if len(row) != len(header) or not _numeric(row):
-            raise ModelError(f"{path}: row {k + 1} is not {len(header)} numbers: {row[:6]}")
-        out.append([float(v) for v in row])
-    if len(out) < 2:
-        raise ModelError(f"{path}: expected at least two rows of numbers")
-    return header, np.array(out)
-
-
-def _numeric(row) -> bool:
-    try:
-        [float(v) for v in row]
-    except ValueError:
-        return False
-    return True
+    from .io.columns import read_columns
+    header, _, rows = read_columns(path)
+    return header, rows

@@ -20,15 +20,20 @@ import numpy as np
 from ..errors import ModelError, SingularConfigurationError
 from ..solve.inverse import inverse_kinematics
 from ..solve.partition import accelerations, partition
+from .law import InputLaw, same_inputs
 from .piecewise import Piecewise, hermite
-from .table import _same_inputs
+
+KINDS = ("pd", "computed_torque")
+MAX_SAMPLES = 1_000_000         # samples of the reference's inverse kinematics, refused beyond
 
 
 @dataclass(frozen=True, eq=False)
-class Feedback:
+class Feedback(InputLaw):
     """A tracking controller of ``model``: ``kind`` 'pd' or 'computed_torque', the controlled
     coordinates ``coordinates`` (k names, input j drives the j-th; indices ``act``), gains ``kp``,
-    ``kd`` (k,) and the reference ``reference`` (a :class:`Piecewise` of the k coordinates)."""
+    ``kd`` (k,) and the reference ``reference`` (a :class:`Piecewise` of the k coordinates, held
+    past its last breakpoint as the trajectory is past its end).  ``span`` (t0, t1) [s]: where
+    :func:`~loopdyn.simulate` may run it (anywhere when ``hold``)."""
 
     kind: str
     model: object
@@ -37,6 +42,22 @@ class Feedback:
     kp: np.ndarray
     kd: np.ndarray
     reference: Piecewise
+    span: tuple
+    hold: bool = False
+    WHAT = "controller"
+
+    def __post_init__(self):
+        k = len(self.act)
+        if self.kind not in KINDS:
+            raise ModelError(f"Feedback: kind must be one of {', '.join(KINDS)}, got {self.kind!r}")
+        if len(self.coordinates) != k or not isinstance(self.reference, Piecewise) or self.reference.c.shape[2] != k:
+            raise ModelError(f"Feedback: {k} coordinates and a reference of {k} columns expected, got "
+                             f"{list(self.coordinates)}")
+        for name in ("kp", "kd"):
+            g = _gain(name, getattr(self, name), k)
+            g.setflags(write=False)
+            object.__setattr__(self, name, g)
+        object.__setattr__(self, "span", tuple(map(float, self.span)))
 
     def error(self, t, q, u) -> tuple:
         """``(e, ė)`` (…, k) = reference - ``q``, ``u`` of the controlled coordinates at ``t``."""
@@ -59,13 +80,27 @@ class Feedback:
             raise SingularConfigurationError("BᵀQ or Ĵ of the controlled coordinates (computed torque)", np.inf,
                                              q, t=t, names=model.coordinate_names) from None
 
+    def check_model(self, model) -> None:
+        """Refuse (:class:`ModelError`) a ``model`` with other inputs, input units or coordinates
+        than the controller's, or whose inputs act on other coordinates (``Q``'s nonzeros at
+        ``model``'s reference assembly)."""
+        if model is self.model:
+            return
+        mine = self.model
+        same_inputs(model, mine.input_names, mine.input_units, self.WHAT)
+        if tuple(model.coordinate_names) != tuple(mine.coordinate_names):
+            raise ModelError(f"the controller is for the coordinates of {mine.name!r}, not those of {model.name!r}")
+        q = np.asarray(model.guess, dtype=float)
+        Qa, Qb = (m.dynamics(q, np.zeros(m.n), 0.0)[2] != 0 for m in (mine, model))
+        for j in np.flatnonzero((Qa != Qb).any(axis=0)):
+            raise ModelError(f"input {model.input_names[j]!r} of {model.name!r} acts on "
+                             f"{_names(model, Qb[:, j])}, in {mine.name!r} (the controller's) on {_names(mine, Qa[:, j])}")
+
     def native_law(self, model) -> dict | None:
-        """The compiled form for :func:`~loopdyn.simulate` with ``model``; None for computed torque
-        where ``model`` is not the controller's (other parameters: the feed-forward is the
-        controller's model, which the reference path evaluates)."""
-        _same_inputs(model, self.model.input_names)
-        if tuple(model.coordinate_names) != tuple(self.model.coordinate_names):
-            raise ModelError(f"the controller is for the coordinates of {self.model.name!r}, not those of {model.name!r}")
+        """The compiled form for :func:`~loopdyn.simulate` with ``model`` (after :meth:`check`);
+        None for computed torque where ``model`` is not the controller's (other equations or
+        parameters: the feed-forward is the controller's model, which the reference path
+        evaluates)."""
         same = (model.c_source == self.model.c_source
                 and np.array_equal(model.parameter_vector(), self.model.parameter_vector()))
         if not same and self.kind == "computed_torque":
@@ -73,13 +108,16 @@ class Feedback:
         return {"kind": self.kind, **self.reference.native(), "act": list(self.act), "kp": self.kp, "kd": self.kd}
 
 
-def computed_torque(model, trajectory, kp, kd, t_span=None, dt=1e-3, coordinates=None) -> Feedback:
+def computed_torque(model, trajectory, kp, kd, t_span=None, dt=1e-3, coordinates=None, hold=False) -> Feedback:
     """Computed-torque tracking of ``trajectory`` (a :class:`~loopdyn.Trajectory`) by ``model``'s
     inputs: the error ``e`` of the actuated coordinates obeys ``ë + kd ė + kp e = 0``.
 
     kp [1/s²], kd [1/s]: scalars or (k,), one per input (critically damped: ``kd² = 4 kp``).
-    t_span: the reference's interval [s] (default ``(0, trajectory.duration)``; held outside);
-    dt: its sampling step [s] for the inverse kinematics and the quintic Hermite interpolation.
+    t_span: the interval [s] the controller is for (default ``(0, trajectory.duration)``): a run
+    outside it is refused unless ``hold`` (then the reference holds its ends); past the
+    trajectory's end the reference is the trajectory's held end.  dt: the reference's sampling
+    step [s] for the inverse kinematics and the quintic Hermite interpolation (at most
+    ``MAX_SAMPLES`` samples over the trajectory's part of ``t_span``).
     coordinates: the k coordinates the inputs drive, in input order (default: each input's
     coordinate, from the columns of ``Q``).  Needs as many inputs as degrees of freedom.
     Pass the result as ``tau`` to :func:`~loopdyn.simulate`.
@@ -87,17 +125,17 @@ def computed_torque(model, trajectory, kp, kd, t_span=None, dt=1e-3, coordinates
     if model.k != model.n - model.m:
         raise ModelError(f"computed torque needs as many inputs as degrees of freedom: {model.name!r} has "
                          f"{model.k} inputs and {model.n - model.m} degrees of freedom")
-    return _feedback("computed_torque", model, trajectory, kp, kd, t_span, dt, coordinates)
+    return _feedback("computed_torque", model, trajectory, kp, kd, t_span, dt, coordinates, hold)
 
 
-def pd(model, trajectory, kp, kd, t_span=None, dt=1e-3, coordinates=None) -> Feedback:
+def pd(model, trajectory, kp, kd, t_span=None, dt=1e-3, coordinates=None, hold=False) -> Feedback:
     """PD tracking of ``trajectory``: ``τ_j = kp_j e_j + kd_j ė_j`` on the coordinate input j drives.
 
     kp [input unit / coordinate unit], kd [input unit · s / coordinate unit]: scalars or (k,);
     the other arguments as :func:`computed_torque`.  No model in the law: a steady error under
     loads (gravity) remains.
     """
-    return _feedback("pd", model, trajectory, kp, kd, t_span, dt, coordinates)
+    return _feedback("pd", model, trajectory, kp, kd, t_span, dt, coordinates, hold)
 
 
 def driven_coordinates(model) -> list:
@@ -114,7 +152,7 @@ def driven_coordinates(model) -> list:
     return out
 
 
-def _feedback(kind, model, trajectory, kp, kd, t_span, dt, coordinates) -> Feedback:
+def _feedback(kind, model, trajectory, kp, kd, t_span, dt, coordinates, hold) -> Feedback:
     k = model.k
     if coordinates is None:
         act = driven_coordinates(model)
@@ -129,26 +167,46 @@ def _feedback(kind, model, trajectory, kp, kd, t_span, dt, coordinates) -> Feedb
     _rates_are_speeds(model, act)
     gains = [_gain(name, g, k) for name, g in (("kp", kp), ("kd", kd))]
     t0, t1 = (0.0, float(trajectory.duration)) if t_span is None else map(float, t_span)
-    if not (t1 > t0 and dt > 0):
-        raise ModelError(f"the reference needs t_span with t_end > t_start and dt > 0, got {(t0, t1)} and {dt}")
-    times = np.linspace(t0, t1, max(2, int(np.ceil((t1 - t0) / dt)) + 1))
+    if not (np.isfinite(t0) and np.isfinite(t1) and t1 > t0 and dt > 0):
+        raise ModelError(f"the reference needs finite t_span with t_end > t_start and dt > 0, got {(t0, t1)} and {dt}")
+    times = _sample_times(t0, t1, float(trajectory.duration), dt)
     kin = inverse_kinematics(model, trajectory, times)
     reference = hermite(times, kin.q[:, act], kin.u[:, act], kin.ud[:, act])
     names = tuple(model.coordinate_names[i] for i in act)
-    return Feedback(kind, model, names, tuple(act), gains[0], gains[1], reference)
+    return Feedback(kind, model, names, tuple(act), gains[0], gains[1], reference, (t0, t1), bool(hold))
+
+
+def _sample_times(t0, t1, duration, dt) -> np.ndarray:
+    """The reference's samples every ``dt`` [s] over ``[t0, t1]`` up to the trajectory's end
+    ``duration`` (held after it, so one step past it at most), refused past ``MAX_SAMPLES``."""
+    end = min(t1, duration) if duration > t0 else min(t1, t0 + dt)
+    count = np.ceil((end - t0) / dt) + 1
+    if count > MAX_SAMPLES:
+        raise ModelError(f"the reference over {t0:.6g} … {end:.6g} s every dt = {dt:g} s takes {count:.3g} samples; "
+                         f"the limit is {MAX_SAMPLES:,} (give a larger dt)")
+    return np.linspace(t0, end, max(2, int(count)))
 
 
 def _rates_are_speeds(model, act) -> None:
     """The laws read ``ė`` from the speeds: refuse a driven coordinate whose speed is not its rate
-    (row of ``q̇ = V u + w``, eq. 9, other than ``q̇_i = u_i``)."""
-    V, w = model.symbolic.V, model.symbolic.wk
+    (row of ``q̇ = V u + w``, eq. 9, other than ``q̇_i = u_i``), checked numerically at the
+    reference assembly and at a state away from it, at two times (no SymPy at run time)."""
+    q = np.asarray(model.guess, dtype=float)
+    away = q + np.random.default_rng(0).uniform(-0.5, 0.5, q.shape)
+    rows = [model.velocity(x, t)[2:] for x, t in ((q, 0.0), (away, 0.37))]
     for i in act:
-        if w[i] != 0 or any(V[i, j] != (1 if j == i else 0) for j in range(V.shape[1])):
+        if any(abs(wk[i]) > 0 or np.abs(V[i] - np.eye(len(V))[i]).max() > 1e-12 for V, wk in rows):
             raise ModelError(f"the controllers read the rate of {model.coordinate_names[i]!r} from its speed, but "
                              f"{model.name!r} defines other generalised speeds (q̇ = V u + w, eq. 9)")
 
 
+def _names(model, column) -> str:
+    """The coordinates a column of ``Q``'s nonzeros names, for messages."""
+    return ", ".join(model.coordinate_names[i] for i in np.flatnonzero(column)) or "no coordinate"
+
+
 def _gain(name, g, k) -> np.ndarray:
+    """A gain (k,) from a number or k numbers, checked finite."""
     a = np.asarray(g, dtype=float)
     if a.shape not in ((), (k,)) or not np.isfinite(a).all():
         raise ModelError(f"{name} must be a finite number or {k} numbers, one per input, got {g!r}")

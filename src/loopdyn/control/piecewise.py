@@ -24,8 +24,21 @@ class Piecewise:
     x: np.ndarray
     c: np.ndarray
 
+    def __post_init__(self):
+        x, c = (np.array(a, dtype=float) for a in (self.x, self.c))     # own, read-only copies
+        if x.ndim != 1 or len(x) < 2 or c.ndim != 3 or c.shape[1] != len(x) - 1:
+            raise ModelError(f"a piecewise polynomial needs breakpoints x (N + 1,) with N >= 1 and coefficients "
+                             f"c (order + 1, N, k), got {x.shape} and {c.shape}")
+        _finite_increasing(x, "breakpoints")
+        if not np.isfinite(c).all():
+            raise ModelError("the coefficients of a piecewise polynomial must be finite")
+        for name, a in (("x", x), ("c", c)):
+            a.setflags(write=False)
+            object.__setattr__(self, name, a)
+
     @property
     def order(self) -> int:
+        """The polynomials' degree (1 linear, 3 cubic, 5 quintic)."""
         return len(self.c) - 1
 
     def __call__(self, t, rate: int = 0) -> np.ndarray:
@@ -84,9 +97,15 @@ def _samples(times, values) -> tuple:
     v = v[:, None] if v.ndim == 1 else v
     if t.ndim != 1 or len(t) < 2 or v.shape[0] != len(t) or v.ndim != 2:
         raise ModelError(f"expected times (N,) with N >= 2 and values (N, k), got {t.shape} and {v.shape}")
-    if not (np.isfinite(t).all() and np.isfinite(v).all()):
+    if not np.isfinite(v).all():
         raise ModelError("the times and values must be finite")
+    _finite_increasing(t, "times")
+    return t, v
+
+
+def _finite_increasing(t, what) -> None:
+    if not np.isfinite(t).all():
+        raise ModelError(f"the {what} must be finite")
     if (np.diff(t) <= 0).any():
         k = int(np.flatnonzero(np.diff(t) <= 0)[0])
-        raise ModelError(f"the times must increase (t[{k}] = {t[k]} then t[{k + 1}] = {t[k + 1]})")
-    return t, v
+        raise ModelError(f"the {what} must increase (t[{k}] = {t[k]} then t[{k + 1}] = {t[k + 1]})")

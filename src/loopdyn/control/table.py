@@ -8,29 +8,53 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ModelError
+from .law import InputLaw, same_inputs
 from .piecewise import Piecewise, interpolate
 
 
 @dataclass(frozen=True, eq=False)
-class Tabulated:
-    """An input law ``τ(t)`` (k,) [the inputs' units] from a table; ``input_names`` (k,)."""
+class Tabulated(InputLaw):
+    """An input law ``τ(t)`` (k,) from a table: ``input_names`` (k,) in ``input_units`` (k,),
+    ``table`` a :class:`Piecewise` of k columns; outside its breakpoints the end values hold, and
+    :func:`~loopdyn.simulate` runs past them only when ``hold``."""
 
     input_names: tuple
+    input_units: tuple
     table: Piecewise
+    hold: bool = False
+    WHAT = "input table"
+
+    def __post_init__(self):
+        object.__setattr__(self, "input_names", tuple(self.input_names))
+        object.__setattr__(self, "input_units", tuple(self.input_units))
+        if not isinstance(self.table, Piecewise) or self.table.c.shape[2] != len(self.input_names) \
+                or len(self.input_units) != len(self.input_names):
+            raise ModelError(f"Tabulated: a Piecewise of {len(self.input_names)} columns and one unit per input "
+                             f"expected for {', '.join(self.input_names) or 'no inputs'}")
+
+    @property
+    def span(self) -> tuple:
+        """The table's first and last time [s]."""
+        return float(self.table.x[0]), float(self.table.x[-1])
 
     def __call__(self, t, q=None, u=None) -> np.ndarray:
+        """τ (k,) at ``t`` [s] (scalar; (M, k) for times (M,)); ``q``, ``u`` are not read."""
         return self.table(t)
 
-    def native_law(self, model) -> dict | None:
-        """The compiled form for :func:`~loopdyn.simulate` with ``model`` (inputs checked)."""
-        _same_inputs(model, self.input_names)
+    def check_model(self, model) -> None:
+        """Refuse a ``model`` with other inputs or input units (:class:`ModelError`)."""
+        same_inputs(model, self.input_names, self.input_units, self.WHAT)
+
+    def native_law(self, model) -> dict:
+        """The compiled form for :func:`~loopdyn.simulate` (after :meth:`check`)."""
         return {"kind": "table", **self.table.native()}
 
 
-def tabulated(model, times, values, kind: str = "cubic_spline") -> Tabulated:
+def tabulated(model, times, values, kind: str = "cubic_spline", hold: bool = False) -> Tabulated:
     """Inputs of ``model`` through samples: ``times`` (N,) [s], ``values`` (N, k) in the order of
     ``model.input_names`` or a dict {input name: (N,)} (inputs not named are zero), each in its
-    SI unit; ``kind`` 'linear' or 'cubic_spline'.  Outside the times the end values are held."""
+    SI unit; ``kind`` 'linear' or 'cubic_spline'.  A run outside the times is refused unless
+    ``hold`` (then the end values are held)."""
     names = tuple(model.input_names)
     if isinstance(values, dict):
         unknown = [n for n in values if n not in names]
@@ -42,22 +66,24 @@ def tabulated(model, times, values, kind: str = "cubic_spline") -> Tabulated:
     if values.ndim != 2 or values.shape[1] != len(names):
         raise ModelError(f"input table of {model.name!r}: expected values (N, {len(names)}) for "
                          f"{', '.join(names) or 'no inputs'}, got {values.shape}")
-    return Tabulated(names, interpolate(times, values, kind))
+    return Tabulated(names, tuple(model.input_units), interpolate(times, values, kind), bool(hold))
 
 
-def inputs_from_csv(model, path, kind: str = "cubic_spline") -> Tabulated:
+def inputs_from_csv(model, path, kind: str = "cubic_spline", hold: bool = False) -> Tabulated:
     """Inputs of ``model`` from a CSV: a header with ``t`` and every input, each optionally with its
     unit as loopdyn writes them (``t [s]``, ``tau1 [N m]``; or a second row of units); columns
     named after coordinates or speeds are ignored (a loopdyn inverse-dynamics CSV serves as is),
-    any other column, a missing input or a unit other than the input's SI unit is a
-    :class:`ModelError` naming it."""
-    from ..trajectory import _read_table
+    any other column, a column named twice, a missing input or a unit other than the input's SI
+    unit is a :class:`ModelError` naming it.  ``kind``, ``hold``: as :func:`tabulated`."""
+    from ..io.columns import read_columns
     path = Path(path)
-    header, rows = _read_table(path)
-    names, units = zip(*(_name_unit(h) for h in header))
+    header, row_units, rows = read_columns(path)
+    names, units = zip(*(_name_unit(h, r, path) for h, r in zip(header, row_units or [""] * len(header))))
     expected = {"t": "s", **dict(zip(model.input_names, model.input_units))}
     ignored = set(model.coordinate_names) | {f"u_{c}" for c in model.coordinate_names}
-    for name, unit in zip(names, units):
+    for k, (name, unit) in enumerate(zip(names, units)):
+        if name in names[:k]:
+            raise ModelError(f"{path}: column {name!r} appears twice")
         if name not in expected and name not in ignored:
             raise ModelError(f"{path}: column {name!r} is not t, an input, a coordinate or a speed of {model.name!r} "
                              f"(inputs: {', '.join(model.input_names) or 'none'})")
@@ -69,20 +95,18 @@ def inputs_from_csv(model, path, kind: str = "cubic_spline") -> Tabulated:
                          f"inputs of {model.name!r}: {', '.join(model.input_names)})")
     col = {n: i for i, n in enumerate(names)}
     try:
-        return tabulated(model, rows[:, col["t"]], rows[:, [col[n] for n in model.input_names]], kind)
+        return tabulated(model, rows[:, col["t"]], rows[:, [col[n] for n in model.input_names]], kind, hold)
     except ModelError as exc:
         raise ModelError(f"{path}: {exc}") from None
 
 
-def _name_unit(header: str) -> tuple:
-    """``'tau1 [N m]'`` -> ``('tau1', 'N m')``; no brackets -> ``(header, None)``."""
+def _name_unit(header: str, row_unit: str, path) -> tuple:
+    """``('tau1 [N m]', '')`` -> ``('tau1', 'N m')``; the unit from the row of units when the header
+    has no brackets; ``(name, None)`` without either; a :class:`ModelError` when the two disagree."""
+    name, unit = header.strip(), None
     if header.endswith("]") and " [" in header:
-        name, unit = header[:-1].split(" [", 1)
-        return name.strip(), unit.strip()
-    return header.strip(), None
-
-
-def _same_inputs(model, names):
-    if tuple(model.input_names) != tuple(names):
-        raise ModelError(f"the input law is for the inputs {', '.join(names) or 'none'}; {model.name!r} has "
-                         f"{', '.join(model.input_names) or 'none'}")
+        name, unit = (s.strip() for s in header[:-1].split(" [", 1))
+    row_unit = row_unit.strip().strip("[]").strip() or None
+    if unit is not None and row_unit is not None and unit != row_unit:
+        raise ModelError(f"{path}: column {name!r} is in [{unit}] in the header and [{row_unit}] in the row of units")
+    return name, unit if unit is not None else row_unit

@@ -194,8 +194,12 @@ def forward_dynamics(model, q, u, tau=None, t=0.0, independent=None):
     return _accelerations(model, q, u, tau, t, partition(model, q, ind, t).B)[1]
 
 
-def _input_function(tau, k):
+def _input_function(tau, model, t_span=None):
+    """``tau`` as a callable ``(t, q, u) -> (k,)``; an input law is checked against ``model`` and
+    the run's ``t_span`` [s] whatever the backend and method (a :class:`ModelError` names the mismatch)."""
+    k = model.k
     if _law(tau):
+        tau.check(model, t_span)
         return tau                 # an input law: callable alike, and with a compiled form
     if tau is None:
         return lambda t, q, u: np.zeros(k)
@@ -298,7 +302,9 @@ def simulate(model, t_span, q0=None, u0=None, tau=None, t_eval=None, method="DOP
     tau: inputs [the inputs' SI units]: None (zero), a constant (k,), a callable
     ``tau(t, q, u) -> (k,)``, or an input law of :mod:`loopdyn.control` (a table of inputs,
     :func:`~loopdyn.control.tabulated`; a tracking controller, :func:`~loopdyn.control.pd`,
-    :func:`~loopdyn.control.computed_torque`), which the compiled integrator evaluates itself.
+    :func:`~loopdyn.control.computed_torque`), which the compiled integrator evaluates itself; a
+    law for another model's inputs (names, units, driven coordinates) or one that does not cover
+    ``t_span`` (unless built with ``hold=True``) is a :class:`~loopdyn.errors.ModelError`.
     t_eval: output times (default: every accepted step).
     independent: names of the independent speeds to start with (default: best conditioned); the
     integrated coordinates are the same set, completed when non-holonomic rows make them more.
@@ -324,8 +330,8 @@ def simulate(model, t_span, q0=None, u0=None, tau=None, t_eval=None, method="DOP
         raise ModelError(f"t_span must be two finite times with t_end > t_start, got {tuple(t_span)}")
     if not max_nfev >= 1:
         raise ModelError(f"max_nfev must be a positive number of evaluations, got {max_nfev!r}")
+    fun_tau = _input_function(tau, model, (t0, t1))
     lib = _backend(model, backend, tau, method)
-    fun_tau = _input_function(tau, model.k)
     start = initial_state(model, q0, u0, t0, project)
     q, u = start.q, start.u
     ind_q, ind_u, kappa = _choose(model, q, t0, independent)
@@ -379,10 +385,13 @@ def _backend(model, backend, tau, method):
         raise ValueError(f"backend must be 'auto', 'native' or 'python', got {backend!r}")
     if backend == "python":
         return None
-    applies = method == "DOP853" and (not callable(tau) or (_law(tau) and tau.native_law(model) is not None))
+    compiled = not callable(tau) or (_law(tau) and tau.native_law(model) is not None)
+    applies = method == "DOP853" and compiled
     lib = native(model) if applies else None
     if backend == "native" and lib is None:
-        why = ("it integrates DOP853 with constant inputs, tables and the controllers of loopdyn.control only"
+        why = ("the computed-torque controller is for another model or other parameters, whose feed-forward "
+               "only the reference path evaluates" if _law(tau) and not compiled
+               else "it integrates DOP853 with constant inputs, tables and the controllers of loopdyn.control only"
                if not applies
                else "no C compiler was found (or LOOPDYN_NATIVE=0)")
         raise LoopdynError(f"backend='native' is not available: {why}")
@@ -474,8 +483,8 @@ def _run_native(lib, model, span, q, u, chosen, fun_tau, rec, opts, report):
 
 def _law(tau) -> bool:
     """Whether ``tau`` is an input law with a compiled form (:mod:`loopdyn.control`: a table, PD,
-    computed torque): a callable ``tau(t, q, u)`` with ``native_law(model)``."""
-    return callable(tau) and hasattr(tau, "native_law")
+    computed torque): a callable ``tau(t, q, u)`` with ``check(model, t_span)`` and ``native_law(model)``."""
+    return callable(tau) and hasattr(tau, "native_law") and hasattr(tau, "check")
 
 
 # -- public: the right-hand side one partition integrates (for checks and custom integrators) --
@@ -494,4 +503,4 @@ def partition_rhs(model, q, independent=None, tau=None, t=0.0):
     """
     q = np.asarray(q, dtype=float)
     ind_q, ind_u = _choose(model, q, t, independent)[:2]
-    return _Partitioned(model, _input_function(tau, model.k), q, ind_q, ind_u, tol=_tolerance(q), t=t)
+    return _Partitioned(model, _input_function(tau, model), q, ind_q, ind_u, tol=_tolerance(q), t=t)
