@@ -321,3 +321,13 @@ def test_simulate_refuses_inputs_options_it_would_ignore(tmp_path, capsys):
     table.write_text("t,tau\n0,0\n1,0\n")
     assert main(["simulate", "slider_crank_rigid", "--simulation", "driven", "--inputs-from", str(table), "--quiet"]) == 2
     assert "the simulation's inputs (tau) would be replaced" in capsys.readouterr().err
+
+
+def test_computed_torque_of_other_parameters_says_where_it_ran(model, ct):
+    """The feed-forward is the controller's model: with other parameters only the reference path
+    evaluates it; 'auto' says so, 'native' refuses with that reason."""
+    params = {"b": 0.2}                                       # twice the base's b [m]
+    res = ld.simulate(model, (0.0, 0.05), tau=ct, t_eval=[0.05], backend="auto", params=params)
+    assert res.status == "finished" and "on the reference path: the computed-torque controller" in res.message
+    with pytest.raises(ld.LoopdynError, match="computed-torque controller is for another model or other parameters"):
+        ld.simulate(model, (0.0, 0.05), tau=ct, t_eval=[0.05], backend="native", params=params)

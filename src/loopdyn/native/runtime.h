@@ -34,7 +34,7 @@
 #define LD_NEWTON_AIM 1e-3         /* the integrator's Newton aims this far below its tolerance */
 enum { LD_OK = 0, LD_FAILED = 1, LD_CONDITION = 2, LD_FULL = 3, LD_SINGULAR = 4, LD_NEWTON = 5, LD_PAUSE = 6,
        LD_BUDGET = 7, LD_MEMORY = 8 };
-/* how the direct dynamics' inputs τ are found at each evaluation (ld_rhs_t.law; runtime.c: inputs()) */
+/* how the direct dynamics' inputs τ are found at each evaluation (ld_rhs_t.law; runtime.c: ld_inputs()) */
 enum { LD_LAW_CONSTANT = 0, LD_LAW_TABLE = 1, LD_LAW_PD = 2, LD_LAW_COMPUTED_TORQUE = 3 };
 
 /* The right-hand side of one partition for the direct dynamics. */

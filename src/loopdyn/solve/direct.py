@@ -347,6 +347,9 @@ def simulate(model, t_span, q0=None, u0=None, tau=None, t_eval=None, method="DOP
                 min_step=MIN_STEP * abs(t1 - t0))
     status, message, nfev, partitions = run(lib, model, (t0, t1), q, u, (ind_q, ind_u, kappa), fun_tau, rec,
                                             opts, report)
+    if not lib and backend == "auto" and method == "DOP853" and _law(tau) and tau.native_law(model) is None:
+        message += (" (on the reference path: the computed-torque controller is for another model or other "
+                    "parameters, whose feed-forward the compiled loop does not evaluate)")
     if lib and backend == "auto" and status == "failed" and rec.t and nfev[0] < max_nfev:
         # the compiled loop could not get across (a singular position crossed on the edge of the
         # rounding): the reference path carries on from the last output sample
@@ -478,7 +481,10 @@ def _run_native(lib, model, span, q, u, chosen, fun_tau, rec, opts, report):
                             cannot_start=partial(_cannot_start, model), tolerance=_tolerance)
     law = fun_tau.native_law(model) if _law(fun_tau) else None
     tau = np.zeros(model.k) if law else fun_tau(span[0], q, u)
-    return integrate.simulate(lib, model, span, q, u, chosen, tau, rec, opts, report, rules, law)
+    status, message, *rest = integrate.simulate(lib, model, span, q, u, chosen, tau, rec, opts, report, rules, law)
+    if status == "singular" and law and law["kind"] == "computed_torque":
+        message += "; or the computed-torque law failed: BᵀQ or Ĵ of its controlled coordinates singular"
+    return (status, message, *rest)
 
 
 def _law(tau) -> bool:
