@@ -103,9 +103,9 @@ def inputs_from_csv(model, path, kind: str = "cubic_spline", hold: bool = False)
 def _name_unit(header: str, row_unit: str, path) -> tuple:
     """``('tau1 [N m]', '')`` -> ``('tau1', 'N m')``; the unit from the row of units when the header
     has no brackets; ``(name, None)`` without either; a :class:`ModelError` when the two disagree."""
-    name, unit = header.strip(), None
-    if header.endswith("]") and " [" in header:
-        name, unit = (s.strip() for s in header[:-1].split(" [", 1))
+    from ..io.results import split_header
+    name, unit = split_header(header)
+    unit = unit.strip() or None
     row_unit = row_unit.strip().strip("[]").strip() or None
     if unit is not None and row_unit is not None and unit != row_unit:
         raise ModelError(f"{path}: column {name!r} is in [{unit}] in the header and [{row_unit}] in the row of units")

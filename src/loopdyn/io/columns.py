@@ -27,13 +27,13 @@ def read_columns(path) -> tuple:
         raise ModelError(f"{path}: expected a header and at least two rows of numbers")
     header = [h.strip() for h in rows[0]]
     body, units = rows[1:], None
-    if body and not _numeric(body[0]):
+    if body and not numeric(body[0]):
         units, body = [v.strip() for v in body[0]], body[1:]
         if len(units) != len(header):
             raise ModelError(f"{path}: the row of units has {len(units)} entries for {len(header)} columns")
     out = []
     for k, row in enumerate(body):
-        if len(row) != len(header) or not _numeric(row):
+        if len(row) != len(header) or not numeric(row):
             raise ModelError(f"{path}: row {k + 1} is not {len(header)} numbers: {row[:6]}")
         out.append([float(v) for v in row])
     if len(out) < 2:
@@ -41,7 +41,8 @@ def read_columns(path) -> tuple:
     return header, units, np.array(out)
 
 
-def _numeric(row) -> bool:
+def numeric(row) -> bool:
+    """Whether every entry of ``row`` reads as a float."""
     try:
         [float(v) for v in row]
     except ValueError:

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from ..solve import tables
+from .columns import numeric
 
 
 def columns(model, result) -> tuple[list, list, np.ndarray]:
@@ -50,17 +51,9 @@ def read_csv(path) -> tuple[list, list, np.ndarray]:
     with Path(path).open(newline="") as fh:
         rows = list(csv.reader(fh))
     names, units = (list(x) for x in zip(*map(split_header, rows[0]))) if rows and rows[0] else ([], [])
-    if len(rows) > 1 and not _numeric(rows[1]):          # the earlier layout's units row
+    if len(rows) > 1 and not numeric(rows[1]):          # the earlier layout's units row
         units, rows = rows[1], rows[1:]
     return names, units, np.array(rows[1:], dtype=float).reshape(-1, len(names))
-
-
-def _numeric(row) -> bool:
-    try:
-        [float(x) for x in row]
-    except ValueError:
-        return False
-    return True
 
 
 def write_npz(path, model, result) -> Path:
