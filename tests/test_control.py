@@ -331,3 +331,45 @@ def test_computed_torque_of_other_parameters_says_where_it_ran(model, ct):
     assert res.status == "finished" and "on the reference path: the computed-torque controller" in res.message
     with pytest.raises(ld.LoopdynError, match="computed-torque controller is for another model or other parameters"):
         ld.simulate(model, (0.0, 0.05), tau=ct, t_eval=[0.05], backend="native", params=params)
+
+
+def test_laws_pickle_and_stay_read_only(model, traj, ct):
+    import pickle
+    table = control.tabulated(model, np.linspace(0.0, 1.0, 11), np.random.default_rng(1).normal(size=(11, 3)))
+    q, u = ld.inverse_kinematics(model, traj, [0.4]).q[0], np.full(model.n, 0.1)
+    for law in (ct, control.pd(model, traj, KP, KD), table):
+        back = pickle.loads(pickle.dumps(law))
+        np.testing.assert_array_equal(back(0.4, q, u), law(0.4, q, u))
+        piece = back.table if law is table else back.reference
+        assert not piece.x.flags.writeable and not piece.c.flags.writeable
+
+
+def test_a_table_on_the_long_double_path_is_the_constant_run():
+    """Through the flat position of two four-bars the compiled run re-evaluates in long double:
+    a constant table there gives the constant-input motion bit for bit."""
+    m = ld.compile(ld.derive(ld.examples.n_four_bar(2, actuated=True)))
+    q0 = dict(zip(m.coordinate_names, m.guess))
+    u0 = {f"phi{i}": -1.0 for i in range(3)}
+    times = np.linspace(0.0, 3.0, 31)
+    base = ld.simulate(m, (0.0, 3.0), q0, u0, tau=[0.5], t_eval=times, backend="native")
+    run = ld.simulate(m, (0.0, 3.0), q0, u0, tau=control.tabulated(m, np.linspace(0, 3, 7), np.full((7, 1), 0.5)),
+                      t_eval=times, backend="native")
+    assert base.nfev_extended > 0 and run.status == base.status == "finished"
+    np.testing.assert_array_equal(run.q, base.q)
+
+
+def test_computed_torque_across_a_change_of_partition():
+    """Two turns of the rigid slider-crank with gravity, started on independent q1 so the loop
+    re-partitions: both paths follow ë + kd ė + kp e = 0 (critically damped) and agree."""
+    m = ld.compile(ld.derive(ld.examples.slider_crank(rigid=True, gravity=True)))
+    traj = ld.Trajectory.from_waypoints([0.0, 2.0], {"q2": [0.3, 0.3 + 4 * np.pi]})
+    law = control.computed_torque(m, traj, 400.0, 40.0)
+    times = np.linspace(0.0, 2.0, 201)
+    runs = [ld.simulate(m, (0.0, 2.0), {"q2": 0.35}, None, tau=law, t_eval=times, backend=b, independent=["q1"])
+            for b in ("native", "python")]
+    for r in runs:
+        assert r.status == "finished" and len(r.partitions) >= 2
+        e, ed = law.error(r.t, r.q, r.u)
+        ea = designed_error(r.t, e[0], ed[0], [400.0], [40.0])
+        assert np.abs(e - ea).max() < 2e-9                 # measured 1.7e-10 native, 1.1e-10 python
+    np.testing.assert_allclose(runs[0].q, runs[1].q, rtol=0, atol=1.5e-9)    # measured 1.4e-10

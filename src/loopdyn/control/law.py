@@ -6,7 +6,16 @@ from __future__ import annotations
 from ..errors import ModelError
 
 
-class InputLaw:
+class Validated:
+    """Mixin of the frozen dataclasses whose ``__post_init__`` validates and makes the arrays
+    read-only: unpickling runs it again (pickle restores arrays writable)."""
+
+    def __setstate__(self, state) -> None:
+        self.__dict__.update(state)
+        self.__post_init__()
+
+
+class InputLaw(Validated):
     """Mixin of the laws: ``span`` (t0, t1) [s] and ``hold`` are the subclass's; ``check_model``
     raises a :class:`ModelError` when the law is not for ``model``."""
 

@@ -13,12 +13,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import ModelError
+from .law import Validated
 
 KINDS = ("linear", "cubic_spline")      # interpolations of a table (order 1 and 3)
 
 
 @dataclass(frozen=True, eq=False)
-class Piecewise:
+class Piecewise(Validated):
     """``x`` (N + 1,) breakpoints [s], ``c`` (order + 1, N, k) coefficients (SciPy's ``PPoly``)."""
 
     x: np.ndarray
