@@ -306,7 +306,8 @@ def test_simulate_inputs_from_defaults_to_the_table_and_refuses_past_it(tmp_path
     assert main(["simulate", "rss_ppap", "--inputs-from", str(table), "--dt", "0.05", "--out", str(out), "--quiet"]) == 0
     assert np.loadtxt(out, delimiter=",", skiprows=1)[-1, 0] == pytest.approx(0.3, abs=1e-12)
     capsys.readouterr()
-    assert main(["simulate", "rss_ppap", "--inputs-from", str(table), "--duration", "0.5", "--quiet"]) == 2
+    assert main(["simulate", "rss_ppap", "--inputs-from", str(table), "--duration", "0.5", "--out", str(out),
+                 "--quiet"]) == 2
     assert "covers 0 … 0.3 s, the run 0 … 0.5 s" in capsys.readouterr().err
     assert main(["simulate", "rss_ppap", "--inputs-from", str(table), "--duration", "0.5", "--inputs-hold",
                  "--dt", "0.05", "--out", str(out), "--quiet"]) == 0
@@ -315,11 +316,12 @@ def test_simulate_inputs_from_defaults_to_the_table_and_refuses_past_it(tmp_path
 
 
 def test_simulate_refuses_inputs_options_it_would_ignore(tmp_path, capsys):
-    assert main(["simulate", "rss_ppap", "--inputs-kind", "linear", "--quiet"]) == 2
+    out = ["--out", str(tmp_path / "run.csv"), "--quiet"]                # never into the working directory
+    assert main(["simulate", "rss_ppap", "--inputs-kind", "linear", *out]) == 2
     assert "--inputs-kind applies to --inputs-from only" in capsys.readouterr().err
     table = tmp_path / "tau.csv"
     table.write_text("t,tau\n0,0\n1,0\n")
-    assert main(["simulate", "slider_crank_rigid", "--simulation", "driven", "--inputs-from", str(table), "--quiet"]) == 2
+    assert main(["simulate", "slider_crank_rigid", "--simulation", "driven", "--inputs-from", str(table), *out]) == 2
     assert "the simulation's inputs (tau) would be replaced" in capsys.readouterr().err
 
 
