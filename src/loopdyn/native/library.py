@@ -71,7 +71,10 @@ def _load(model, slot):
 
 
 def build(source: str, folder: Path | None = None) -> Path:
-    """Path of the shared library compiled from ``source``, compiling it unless cached."""
+    """Path of the shared library compiled from ``source``, compiling it unless cached.
+
+    A source with units (:mod:`loopdyn.native.codegen`) compiles as its two halves, each its own
+    compiler process at once (the machine's cores), then one link; any other source as one unit."""
     cc = compiler()
     digest = hashlib.sha256("\n".join([cc, *FLAGS, source]).encode()).hexdigest()[:24]
     folder = Path(folder) if folder is not None else cache_dir() / "native"
@@ -84,11 +87,31 @@ def build(source: str, folder: Path | None = None) -> Path:
         src.write_text(source)
         global builds
         builds += 1
-        run = subprocess.run([cc, *FLAGS, "-o", str(out), str(src), "-lm"], capture_output=True, text=True)
-        if run.returncode:
-            raise BuildError(f"{cc} failed on the generated source:\n{run.stderr[-2000:]}")
+        if UNITS in source:
+            compile_flags = [f for f in FLAGS if f != "-shared"]
+            objs = [Path(tmp) / f"unit{k}.o" for k in (1, 2)]
+            jobs = [subprocess.Popen([cc, *compile_flags, f"-DLD_UNIT={k}", "-c", "-o", str(o), str(src)],
+                                     stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                    for k, o in zip((1, 2), objs)]
+            for job in jobs:
+                stderr = job.communicate()[1]
+                _check(cc, job.returncode, stderr)
+            commands = [[cc, *FLAGS, "-o", str(out), *map(str, objs), "-lm"]]
+        else:
+            commands = [[cc, *FLAGS, "-o", str(out), str(src), "-lm"]]
+        for command in commands:
+            run = subprocess.run(command, capture_output=True, text=True)
+            _check(cc, run.returncode, run.stderr)
         out.replace(lib)                       # atomic: a concurrent process sees all or nothing
     return lib
+
+
+UNITS = "#define LD_LINK LD_INTERNAL"          # what a source compiled as two units holds (codegen)
+
+
+def _check(cc, code, stderr):
+    if code:
+        raise BuildError(f"{cc} failed on the generated source:\n{stderr[-2000:]}")
 
 
 def _sz(x: int) -> int:
