@@ -234,3 +234,56 @@ def test_a_model_of_300_coordinates_runs_in_compiled_code():
     assert out["fd"][0] == "ok" and out["fd"][1] < 1e-9
     assert out["id"][0] == "ok" and out["id"][1] < 1e-9
     assert out["sim"][0] == "finished" and out["sim"][1] < 1e-9
+
+
+def _single_unit(model, folder):
+    """``model``'s library compiled as the one translation unit its source also is (the export's
+    build), with the flags of the two-unit build."""
+    from loopdyn.native import library
+    out = folder / "single.so"
+    src = folder / "single.c"
+    src.write_text(model.c_source)
+    subprocess.run([library.compiler(), *library.FLAGS, "-o", str(out), str(src), "-lm"], check=True)
+    return library.Library(model, out)
+
+
+def _both_builds(symbolic, folder):
+    """Two compiled models of ``symbolic``: one on the library built as two units, one on the same
+    source built as one."""
+    from loopdyn.native import library
+    from loopdyn.native.codegen import UNITS_END
+    split, single = ld.compile(symbolic), ld.compile(symbolic)
+    assert split.c_source.rstrip().endswith(UNITS_END)
+    path = build(split.c_source, folder / "split")
+    assert sorted(p.name for p in (folder / "split").iterdir()) == [path.name]
+    lib = library.Library(split, path)
+    with pytest.raises(AttributeError):         # what the units share is hidden in the library
+        lib.lib.ld_evaluate_x_ext
+    split._shared.library, single._shared.library = lib, _single_unit(single, folder)
+    assert native(single).lib is not native(split).lib
+    return single, split
+
+
+def test_the_two_unit_build_computes_what_one_unit_does(rss, tmp_path):
+    """The library built as two translation units at once against the same source compiled
+    as one: bit-for-bit equal forward and inverse dynamics of the 2RSS+PPaP at random states,
+    and equal steps and states of a run of the A02 four-bar across its flat position (long
+    double evaluations: unit 1's code)."""
+    single, split = _both_builds(rss[1].symbolic, tmp_path / "rss")
+    ind, states = _random_states(split, 20)
+    dep = complement(split.n, ind)
+    q, u, tau = (np.array([s[k] for s in states]) for k in range(3))
+    t = np.zeros(len(q))
+    fd = [native(m).forward_dynamics(t, q, u, tau, ind, dep) for m in (single, split)]
+    assert fd[0][0] == "ok" and all(np.array_equal(a, b) for a, b in zip(fd[0][1:3], fd[1][1:3]))
+    inv = [native(m).inverse_dynamics(t, q, u, fd[0][2], ind, dep, 1e10) for m in (single, split)]
+    assert inv[0][0] == "ok" and np.array_equal(inv[0][1], inv[1][1]) and np.array_equal(inv[0][2], inv[1][2])
+    assert np.abs(inv[0][1] - tau).max() < 1e-9 * max(1.0, np.abs(tau).max())     # and it is the inverse
+
+    single, split = _both_builds(ld.derive(ld.examples.n_four_bar(2)), tmp_path / "four_bar")
+    u0 = np.zeros(split.n)
+    u0[:3] = -1.0
+    runs = [ld.simulate(m, (0, 2.0), m.guess, u0, backend="native") for m in (single, split)]
+    assert runs[0].success and runs[0].nfev_extended > 0        # the long double copy was used
+    assert runs[0].nfev == runs[1].nfev and runs[0].nfev_extended == runs[1].nfev_extended
+    assert np.array_equal(runs[0].q, runs[1].q) and np.array_equal(runs[0].u, runs[1].u)

@@ -77,6 +77,9 @@ def _symbols(text: str) -> set:
     return set(re.findall(r"\b_[A-Za-z]\w*\b", text))
 
 
+# The last line of a source that compiles as two units: a source with more after it (a test's
+# probe, the export's entry points) is built as the one unit it is.
+UNITS_END = "/* end of the units */"
 # Linkage of the two units (LD_UNIT 1, 2; 0 or undefined: the single unit, everything static).
 # What one unit defines and the other calls is hidden: the library exports the runtime's entry
 # points only.
@@ -139,7 +142,8 @@ def c_source(model, functions: dict) -> str:
              "#if LD_UNIT != 1", *_dop853_tables()]
     tail = ["#if LD_UNIT == 2", f"LD_INTERNAL int ld_inputs_ext({inputs[0]}) {{ return ld_inputs({inputs[1]}); }}",
             "#endif"] if inputs is not None else []
-    return "\n".join(head) + "\n" + _text("runtime.c") + "\n" + "\n".join(tail + ["#endif", ""])
+    return "\n".join(head) + "\n" + _text("runtime.c") + "\n" + "\n".join(
+        tail + ["#endif", UNITS_END if evaluate is not None and inputs is not None else "", ""])
 
 
 def _signature(text: str, head: str):

@@ -22,6 +22,7 @@ import numpy as np
 
 from ..cache import cache_dir
 from ..errors import LoopdynError
+from .codegen import UNITS_END
 
 FLAGS = ["-O2", "-std=c99", "-fPIC", "-shared", "-Werror=implicit-function-declaration"]
 CODES = {0: "ok", 1: "failed", 2: "condition", 3: "full", 4: "singular", 5: "newton", 6: "pause", 7: "budget",
@@ -87,7 +88,7 @@ def build(source: str, folder: Path | None = None) -> Path:
         src.write_text(source)
         global builds
         builds += 1
-        if UNITS in source:
+        if source.rstrip().endswith(UNITS_END):
             compile_flags = [f for f in FLAGS if f != "-shared"]
             objs = [Path(tmp) / f"unit{k}.o" for k in (1, 2)]
             jobs = [subprocess.Popen([cc, *compile_flags, f"-DLD_UNIT={k}", "-c", "-o", str(o), str(src)],
@@ -104,9 +105,6 @@ def build(source: str, folder: Path | None = None) -> Path:
             _check(cc, run.returncode, run.stderr)
         out.replace(lib)                       # atomic: a concurrent process sees all or nothing
     return lib
-
-
-UNITS = "#define LD_LINK LD_INTERNAL"          # what a source compiled as two units holds (codegen)
 
 
 def _check(cc, code, stderr):
