@@ -76,14 +76,43 @@ def state(model, speed=0.5):
 
 
 # -- loopdyn ---------------------------------------------------------------------------------
+class _Phases:
+    """Wall time [s] of each call of the derivation and of the code generation made while in use
+    (``cached_model`` looks both up when it runs), so a cold ``cached_model`` splits in two."""
+
+    def __init__(self):
+        self.times = {"derive": 0.0, "compile": 0.0}
+
+    def __enter__(self):
+        derive_pkg, compile_mod = sys.modules["loopdyn.derive"], sys.modules["loopdyn.compile"]   # not the functions
+        self.saved = [(derive_pkg, "derive", derive_pkg.derive), (compile_mod, "compile", compile_mod.compile)]
+        for module, name, fn in self.saved:
+            setattr(module, name, self._timed(name, fn))
+        return self
+
+    def _timed(self, name, fn):
+        def call(*args, **kwargs):
+            t0 = time.perf_counter()
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                self.times[name] += time.perf_counter() - t0
+        return call
+
+    def __exit__(self, *exc):
+        for module, name, fn in self.saved:
+            setattr(module, name, fn)
+
+
 def build_times(mech):
-    """``(model, library, figures)``: derive + compile on an empty cache, the C build, and the load
-    of both from the cache (median of 3)."""
+    """``(model, library, figures)``: derive, compile and the C build on an empty cache (each, and
+    the three together: the cold path), and the load of both from the cache (median of 3)."""
     saved = os.environ.get("LOOPDYN_CACHE")
     with tempfile.TemporaryDirectory() as tmp:
         os.environ["LOOPDYN_CACHE"] = tmp           # a cold cache, native library included
         t0 = time.perf_counter()
-        model, _ = cached_model(mech, directory=tmp)
+        with _Phases() as phases:
+            model, _ = cached_model(mech, directory=tmp)
         t1 = time.perf_counter()
         lib = native(model)                       # the compiler, the first time
         t2 = time.perf_counter()
@@ -94,7 +123,8 @@ def build_times(mech):
             return native(m)
         t_cached = median_time(cached, 3)
     os.environ.pop("LOOPDYN_CACHE") if saved is None else os.environ.update(LOOPDYN_CACHE=saved)
-    return model, lib, dict(derive_compile_s=t1 - t0, c_build_s=t2 - t1, cached_s=t_cached)
+    return model, lib, dict(derive_compile_s=t1 - t0, derive_s=phases.times["derive"],
+                            compile_s=phases.times["compile"], c_build_s=t2 - t1, cold_s=t2 - t0, cached_s=t_cached)
 
 
 def loopdyn_figures(mech, samples):
@@ -357,6 +387,8 @@ def table(results, rows):
                      f"{fig.get('id_us', float('nan')):7.2f} {'':>8s}")
         lines.append(f"{'':12s} {'  (call from Py)':16s} {'+ C build':>14s} {fig['c_build_s']:6.2f} s {'':>6s} "
                      f"{fig['rhs_call_us']:8.2f}")
+        lines.append(f"{'':12s} {'  cold path':16s} derive {fig['derive_s']:.2f} s + compile {fig['compile_s']:.2f} s "
+                     f"+ C build {fig['c_build_s']:.2f} s = {fig['cold_s']:.2f} s (empty cache)")
         for key, sfig in fig.items():
             if not key.startswith("sympy_"):
                 continue
@@ -370,11 +402,11 @@ def table(results, rows):
                          f"{'':>8s} {'':>6s} {'':>8s} {fig['pipeline_us']:7.2f}")
     if rows:
         lines += ["", "N four-bar growth (loopdyn):",
-                  f"{'N':>4s} {'bodies':>6s} {'derive+compile':>15s} {'C build':>8s} {'cached':>8s} {'RHS µs':>8s} "
-                  f"{'ID µs':>8s}"]
+                  f"{'N':>4s} {'bodies':>6s} {'derive+compile':>15s} {'C build':>8s} {'cold':>8s} {'cached':>8s} "
+                  f"{'RHS µs':>8s} {'ID µs':>8s}"]
         for r in rows:
             lines.append(f"{r['N']:4d} {r['bodies']:6d} {r['derive_compile_s']:13.2f} s {r['c_build_s']:6.2f} s "
-                         f"{r['cached_s']:6.3f} s {r['rhs_us']:8.2f} {r['id_us']:8.2f}")
+                         f"{r['cold_s']:6.2f} s {r['cached_s']:6.3f} s {r['rhs_us']:8.2f} {r['id_us']:8.2f}")
         last = rows[-1]
         if "exponent_rhs_us" in last:
             lines.append(f"fitted exponent in the number of bodies: derive+compile {last['exponent_derive_compile_s']:.2f}, "
