@@ -93,6 +93,16 @@ _UNITS = """#ifndef LD_UNIT
 #endif"""
 
 
+# The double chain's small dense kernels at -O3 without the vectorisers: on loops of a few to
+# some tens of iterations their prologues and epilogues cost what they save (2RSS+PPaP per
+# sample, best of 7 in one run: ID 1.02 against 1.10 µs, RHS 1.64 against 1.71 µs) and they are
+# a tenth of the compiler's time on unit 2 (0.84 -> 0.75 s of processor time).
+_KERNELS_BEGIN = """#pragma push_macro("LD_KERNEL")
+#if defined(__GNUC__) && !defined(__clang__)
+#undef LD_KERNEL
+#define LD_KERNEL __attribute__((optimize("O3", "no-tree-loop-vectorize", "no-tree-slp-vectorize")))
+#endif"""
+_KERNELS_END = """#pragma pop_macro("LD_KERNEL")"""
 # The long double chain runs only near singular positions: built at -O1 with its kernels too
 # (the double ones stay -O3), which halves the compiler's time on it (2RSS+PPaP: 0.52 -> 0.33 s
 # of processor time for unit 1) and leaves the double path's code as it was.
@@ -125,7 +135,7 @@ def c_source(model, functions: dict) -> str:
              _PRECISION_HELPERS, "#if LD_UNIT == 0\n#define LD_LINK static\n#else\n#define LD_LINK LD_INTERNAL\n#endif",
              "#if LD_UNIT != 2", *(functions[g] for g in double),
              "#else", *(_prototype(functions[g]) for g in double), "#endif",
-             "#if LD_UNIT != 1", chain, "#endif",
+             "#if LD_UNIT != 1", _KERNELS_BEGIN, chain, _KERNELS_END, "#endif",
              "#undef real", "#undef R", "#undef REAL_EPSILON", "#undef LD_GROUP", "#undef LD_LINK",
              # long double: in unit 2 only for its types (its functions unused, so not compiled)
              "#define real long double", "#define R(name) name##_x", "#define REAL_EPSILON LDBL_EPSILON",
