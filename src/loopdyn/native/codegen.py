@@ -128,7 +128,8 @@ def c_source(model, functions: dict) -> str:
             f"#define LD_K {model.k}", _text("runtime.h"), _UNITS]
     chain, runtime_h = _text("chain.c"), _text("runtime.h")
     evaluate, inputs = _signature(chain, r"static int R\(evaluate\)"), _signature(runtime_h, r"static int ld_inputs")
-    if evaluate is None or inputs is None:                     # the runtime changed shape: one unit only
+    units = evaluate is not None and inputs is not None
+    if not units:                                              # the runtime changed shape: one unit only
         head.append("#if LD_UNIT\n#error this source has no units\n#endif")
     double = NATIVE_GROUPS
     head += ["#define real double", "#define R(name) name", "#define REAL_EPSILON DBL_EPSILON", "#define LD_GROUP",
@@ -141,7 +142,7 @@ def c_source(model, functions: dict) -> str:
              "#define real long double", "#define R(name) name##_x", "#define REAL_EPSILON LDBL_EPSILON",
              "#define LD_GROUP LD_SELDOM", "#define LD_LINK static", _PRECISION_HELPERS, _SELDOM_BEGIN,
              *(functions[g] for g in PRECISE_GROUPS), chain, _SELDOM_END]
-    if evaluate is not None and inputs is not None:
+    if units:          # what unit 2's runtime calls in unit 1, and unit 1's long double chain in unit 2
         head += ["#if LD_UNIT == 1",
                  f"LD_INTERNAL int ld_evaluate_x_ext({evaluate[0]}) {{ return R(evaluate)({evaluate[1]}); }}",
                  f"LD_INTERNAL int ld_inputs_ext({inputs[0]});",
@@ -151,9 +152,8 @@ def c_source(model, functions: dict) -> str:
     head += ["#undef real", "#undef R", "#undef REAL_EPSILON", "#undef LD_GROUP", "#undef LD_LINK",
              "#if LD_UNIT != 1", *_dop853_tables()]
     tail = ["#if LD_UNIT == 2", f"LD_INTERNAL int ld_inputs_ext({inputs[0]}) {{ return ld_inputs({inputs[1]}); }}",
-            "#endif"] if inputs is not None else []
-    return "\n".join(head) + "\n" + _text("runtime.c") + "\n" + "\n".join(
-        tail + ["#endif", UNITS_END if evaluate is not None and inputs is not None else "", ""])
+            "#endif", UNITS_END] if units else []
+    return "\n".join(head) + "\n" + _text("runtime.c") + "\n" + "\n".join(tail[:-1] + ["#endif", *tail[-1:], ""])
 
 
 def _signature(text: str, head: str):

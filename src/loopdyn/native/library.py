@@ -94,15 +94,13 @@ def build(source: str, folder: Path | None = None) -> Path:
             jobs = [subprocess.Popen([cc, *compile_flags, f"-DLD_UNIT={k}", "-c", "-o", str(o), str(src)],
                                      stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
                     for k, o in zip((1, 2), objs)]
-            for job in jobs:
-                stderr = job.communicate()[1]
+            for job, stderr in [(job, job.communicate()[1]) for job in jobs]:    # both ended before a check
                 _check(cc, job.returncode, stderr)
-            commands = [[cc, *FLAGS, "-o", str(out), *map(str, objs), "-lm"]]
+            inputs = objs
         else:
-            commands = [[cc, *FLAGS, "-o", str(out), str(src), "-lm"]]
-        for command in commands:
-            run = subprocess.run(command, capture_output=True, text=True)
-            _check(cc, run.returncode, run.stderr)
+            inputs = [src]
+        run = subprocess.run([cc, *FLAGS, "-o", str(out), *map(str, inputs), "-lm"], capture_output=True, text=True)
+        _check(cc, run.returncode, run.stderr)
         out.replace(lib)                       # atomic: a concurrent process sees all or nothing
     return lib
 
