@@ -133,14 +133,14 @@ def c_source(model, functions: dict) -> str:
         head.append("#if LD_UNIT\n#error this source has no units\n#endif")
     double = NATIVE_GROUPS
     head += ["#define real double", "#define R(name) name", "#define REAL_EPSILON DBL_EPSILON", "#define LD_GROUP",
-             _PRECISION_HELPERS, "#if LD_UNIT == 0\n#define LD_LINK static\n#else\n#define LD_LINK LD_INTERNAL\n#endif",
+             "#define LD_INLINE LD_HOT", _PRECISION_HELPERS, "#if LD_UNIT == 0\n#define LD_LINK static\n#else\n#define LD_LINK LD_INTERNAL\n#endif",
              "#if LD_UNIT != 2", *(functions[g] for g in double),
              "#else", *(_prototype(functions[g]) for g in double), "#endif",
              "#if LD_UNIT != 1", _KERNELS_BEGIN, chain, _KERNELS_END, "#endif",
-             "#undef real", "#undef R", "#undef REAL_EPSILON", "#undef LD_GROUP", "#undef LD_LINK",
+             "#undef real", "#undef R", "#undef REAL_EPSILON", "#undef LD_GROUP", "#undef LD_LINK", "#undef LD_INLINE",
              # long double: in unit 2 only for its types (its functions unused, so not compiled)
              "#define real long double", "#define R(name) name##_x", "#define REAL_EPSILON LDBL_EPSILON",
-             "#define LD_GROUP LD_SELDOM", "#define LD_LINK static", _PRECISION_HELPERS, _SELDOM_BEGIN,
+             "#define LD_GROUP LD_SELDOM", "#define LD_LINK static", "#define LD_INLINE", _PRECISION_HELPERS, _SELDOM_BEGIN,
              *(functions[g] for g in PRECISE_GROUPS), chain, _SELDOM_END]
     if units:          # what unit 2's runtime calls in unit 1, and unit 1's long double chain in unit 2
         head += ["#if LD_UNIT == 1",
@@ -149,7 +149,7 @@ def c_source(model, functions: dict) -> str:
                  f"static int ld_inputs({inputs[0]}) {{ return ld_inputs_ext({inputs[1]}); }}",
                  "#elif LD_UNIT == 2", f"LD_INTERNAL int ld_evaluate_x_ext({evaluate[0]});",
                  "#define evaluate_x ld_evaluate_x_ext", "#endif"]
-    head += ["#undef real", "#undef R", "#undef REAL_EPSILON", "#undef LD_GROUP", "#undef LD_LINK",
+    head += ["#undef real", "#undef R", "#undef REAL_EPSILON", "#undef LD_GROUP", "#undef LD_LINK", "#undef LD_INLINE",
              "#if LD_UNIT != 1", *_dop853_tables()]
     tail = ["#if LD_UNIT == 2", f"LD_INTERNAL int ld_inputs_ext({inputs[0]}) {{ return ld_inputs({inputs[1]}); }}",
             "#endif", UNITS_END] if units else []
