@@ -22,6 +22,7 @@ import numpy as np
 
 from ..cache import cache_dir
 from ..errors import LoopdynError
+from .codegen import UNITS_END
 from .threads import thread_count
 
 # LD_THREADS: the batched drivers split their samples over threads (runtime.c; the exported C has none)
@@ -73,7 +74,10 @@ def _load(model, slot):
 
 
 def build(source: str, folder: Path | None = None) -> Path:
-    """Path of the shared library compiled from ``source``, compiling it unless cached."""
+    """Path of the shared library compiled from ``source``, compiling it unless cached.
+
+    A source with units (:mod:`loopdyn.native.codegen`) compiles as its two halves, each its own
+    compiler process at once (the machine's cores), then one link; any other source as one unit."""
     cc = compiler()
     digest = hashlib.sha256("\n".join([cc, *FLAGS, source]).encode()).hexdigest()[:24]
     folder = Path(folder) if folder is not None else cache_dir() / "native"
@@ -86,11 +90,26 @@ def build(source: str, folder: Path | None = None) -> Path:
         src.write_text(source)
         global builds
         builds += 1
-        run = subprocess.run([cc, *FLAGS, "-o", str(out), str(src), "-lm"], capture_output=True, text=True)
-        if run.returncode:
-            raise BuildError(f"{cc} failed on the generated source:\n{run.stderr[-2000:]}")
+        if source.rstrip().endswith(UNITS_END):
+            compile_flags = [f for f in FLAGS if f != "-shared"]
+            objs = [Path(tmp) / f"unit{k}.o" for k in (1, 2)]
+            jobs = [subprocess.Popen([cc, *compile_flags, f"-DLD_UNIT={k}", "-c", "-o", str(o), str(src)],
+                                     stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                    for k, o in zip((1, 2), objs)]
+            for job, stderr in [(job, job.communicate()[1]) for job in jobs]:    # both ended before a check
+                _check(cc, job.returncode, stderr)
+            inputs = objs
+        else:
+            inputs = [src]
+        run = subprocess.run([cc, *FLAGS, "-o", str(out), *map(str, inputs), "-lm"], capture_output=True, text=True)
+        _check(cc, run.returncode, run.stderr)
         out.replace(lib)                       # atomic: a concurrent process sees all or nothing
     return lib
+
+
+def _check(cc, code, stderr):
+    if code:
+        raise BuildError(f"{cc} failed on the generated source:\n{stderr[-2000:]}")
 
 
 def _sz(x: int) -> int:
