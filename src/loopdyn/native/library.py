@@ -22,8 +22,11 @@ import numpy as np
 
 from ..cache import cache_dir
 from ..errors import LoopdynError
+from .codegen import UNITS_END
+from .threads import thread_count
 
-FLAGS = ["-O2", "-std=c99", "-fPIC", "-shared", "-Werror=implicit-function-declaration"]
+# LD_THREADS: the batched drivers split their samples over threads (runtime.c; the exported C has none)
+FLAGS = ["-O2", "-std=c99", "-fPIC", "-shared", "-pthread", "-DLD_THREADS", "-Werror=implicit-function-declaration"]
 CODES = {0: "ok", 1: "failed", 2: "condition", 3: "full", 4: "singular", 5: "newton", 6: "pause", 7: "budget",
          8: "memory"}
 _D = ctypes.POINTER(ctypes.c_double)
@@ -71,7 +74,10 @@ def _load(model, slot):
 
 
 def build(source: str, folder: Path | None = None) -> Path:
-    """Path of the shared library compiled from ``source``, compiling it unless cached."""
+    """Path of the shared library compiled from ``source``, compiling it unless cached.
+
+    A source with units (:mod:`loopdyn.native.codegen`) compiles as its two halves, each its own
+    compiler process at once (the machine's cores), then one link; any other source as one unit."""
     cc = compiler()
     digest = hashlib.sha256("\n".join([cc, *FLAGS, source]).encode()).hexdigest()[:24]
     folder = Path(folder) if folder is not None else cache_dir() / "native"
@@ -84,11 +90,26 @@ def build(source: str, folder: Path | None = None) -> Path:
         src.write_text(source)
         global builds
         builds += 1
-        run = subprocess.run([cc, *FLAGS, "-o", str(out), str(src), "-lm"], capture_output=True, text=True)
-        if run.returncode:
-            raise BuildError(f"{cc} failed on the generated source:\n{run.stderr[-2000:]}")
+        if source.rstrip().endswith(UNITS_END):
+            compile_flags = [f for f in FLAGS if f != "-shared"]
+            objs = [Path(tmp) / f"unit{k}.o" for k in (1, 2)]
+            jobs = [subprocess.Popen([cc, *compile_flags, f"-DLD_UNIT={k}", "-c", "-o", str(o), str(src)],
+                                     stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                    for k, o in zip((1, 2), objs)]
+            for job, stderr in [(job, job.communicate()[1]) for job in jobs]:    # both ended before a check
+                _check(cc, job.returncode, stderr)
+            inputs = objs
+        else:
+            inputs = [src]
+        run = subprocess.run([cc, *FLAGS, "-o", str(out), *map(str, inputs), "-lm"], capture_output=True, text=True)
+        _check(cc, run.returncode, run.stderr)
         out.replace(lib)                       # atomic: a concurrent process sees all or nothing
     return lib
+
+
+def _check(cc, code, stderr):
+    if code:
+        raise BuildError(f"{cc} failed on the generated source:\n{stderr[-2000:]}")
 
 
 def _sz(x: int) -> int:
@@ -111,9 +132,9 @@ class Library:
         n, m, mh, k = model.n, model.m, model.m_h, model.k
         self.n, self.m, self.m_h, self.k, self.p, self.nq = n, m, mh, k, n - m, n - mh
         vp, dbl, i32 = ctypes.c_void_p, ctypes.c_double, ctypes.c_int
-        lib.ld_forward_dynamics.argtypes = [vp, i32, vp, vp, vp, vp, vp, vp, vp, vp, vp]
-        lib.ld_inverse_dynamics.argtypes = [vp, i32, vp, vp, vp, vp, vp, vp, dbl, dbl, vp, vp, vp, vp, vp]
-        lib.ld_inverse_kinematics.argtypes = [vp, i32, vp, vp, vp, vp, vp, vp, dbl, dbl, vp, vp, vp, vp, vp, vp, vp]
+        lib.ld_forward_dynamics.argtypes = [vp, i32, i32, vp, vp, vp, vp, vp, vp, vp, vp, vp]
+        lib.ld_inverse_dynamics.argtypes = [vp, i32, i32, vp, vp, vp, vp, vp, vp, dbl, dbl, vp, vp, vp, vp, vp]
+        lib.ld_inverse_kinematics.argtypes = [vp, i32, i32, vp, vp, vp, vp, vp, vp, dbl, dbl, vp, vp, vp, vp, vp, vp, vp]
         lib.ld_simulate.argtypes = [vp, vp, vp]
         for f in (lib.ld_forward_dynamics, lib.ld_inverse_dynamics, lib.ld_inverse_kinematics, lib.ld_simulate):
             f.restype = i32
@@ -122,7 +143,10 @@ class Library:
             ("ind_u", ctypes.c_int * _sz(self.p)), ("dep_u", ctypes.c_int * _sz(m)),
             ("tau", dbl * _sz(k)), ("tol", dbl), ("t_ref", dbl), ("q_ref", dbl * n), ("qd_ref", dbl * n),
             ("q", dbl * n), ("u", dbl * n), ("qd", dbl * n), ("growth", dbl), ("shrink0", dbl), ("near", i32),
-            ("nfev", ctypes.c_long), ("nfev_x", ctypes.c_long)]})
+            ("nfev", ctypes.c_long), ("nfev_x", ctypes.c_long),
+            ("law", i32), ("pp_n", i32), ("pp_order", i32), ("pp_x", _D), ("pp_c", _D),
+            ("act", ctypes.c_int * _sz(k)), ("act_dep", ctypes.c_int * _sz(m)), ("kp", dbl * _sz(k)),
+            ("kd", dbl * _sz(k))]})
         ny = self.nq + self.p
         self.Sim = type("Sim", (ctypes.Structure,), {"_fields_": [
             ("t", dbl), ("t_end", dbl), ("h_abs", dbl), ("rtol", dbl), ("atol", dbl), ("max_step", dbl),
@@ -205,18 +229,19 @@ class Library:
             raise ValueError(f"tau has shape {a.shape}, expected ({self.k},) or ({N}, {self.k})")
         return np.ascontiguousarray(np.broadcast_to(a, (N, self.k)))
 
-    def forward_dynamics(self, t, q, u, tau, ind_u, dep_u):
-        """``(code, q̇, u̇ (N, n), first bad sample)`` at N consistent states under ``τ`` (N, k): eq. (20)."""
+    def forward_dynamics(self, t, q, u, tau, ind_u, dep_u, threads=None):
+        """``(code, q̇, u̇ (N, n), first bad sample)`` at N consistent states under ``τ`` (N, k): eq. (20).
+        ``threads``: see :func:`~loopdyn.native.threads.thread_count` (here and below)."""
         t, N = self._samples(t)
         q, u = (self._rows(name, x, (N, self.n)) for name, x in (("q", q), ("u", u)))
         tau = self._inputs(tau, N)
         qd, ud, bad = np.empty((N, self.n)), np.empty((N, self.n)), np.zeros(1, np.int32)
         ind, dep = self._split(ind_u, dep_u)        # named: a temporary would be freed
-        code = self.lib.ld_forward_dynamics(ptr(self.params), N, ptr(t), ptr(q), ptr(u), ptr(tau), ptr(ind), ptr(dep),
+        code = self.lib.ld_forward_dynamics(ptr(self.params), N, thread_count(N, threads), ptr(t), ptr(q), ptr(u), ptr(tau), ptr(ind), ptr(dep),
                                             ptr(qd), ptr(ud), ptr(bad))
         return CODES[code], qd, ud, int(bad[0])
 
-    def inverse_dynamics(self, t, q, u, ud, ind_u, dep_u, cond_limit, growth_limit=None):
+    def inverse_dynamics(self, t, q, u, ud, ind_u, dep_u, cond_limit, growth_limit=None, threads=None):
         """``(code, τ (N, k), cond (N,), first bad sample, growth (N,), sign (N,))`` over N samples
         (eq. 19): cond the 1-norm condition of BᵀQ (limit ``cond_limit``), growth the partition's
         (limit ``growth_limit``, default the same), sign that of det Ĵ · det BᵀQ."""
@@ -227,12 +252,12 @@ class Library:
         tau, cond, bad = np.zeros((N, _sz(self.k))), np.full(N, np.nan), np.zeros(1, np.int32)
         ind, dep = self._split(ind_u, dep_u)
         growth, sign = np.full(N, np.inf), np.zeros(N)
-        code = self.lib.ld_inverse_dynamics(ptr(self.params), N, ptr(t), ptr(q), ptr(u), ptr(ud), ptr(ind), ptr(dep),
+        code = self.lib.ld_inverse_dynamics(ptr(self.params), N, thread_count(N, threads), ptr(t), ptr(q), ptr(u), ptr(ud), ptr(ind), ptr(dep),
                                             float(cond_limit if growth_limit is None else growth_limit),
                                             float(cond_limit), ptr(tau), ptr(cond), ptr(growth), ptr(sign), ptr(bad))
         return CODES[code], tau[:, :self.k], cond, int(bad[0]), growth, sign
 
-    def inverse_kinematics(self, t, qi, ui, udi, ind, dep, q0, tol=1e-12, cond_limit=1e10):
+    def inverse_kinematics(self, t, qi, ui, udi, ind, dep, q0, tol=1e-12, cond_limit=1e10, threads=None):
         """``(code, q, u, u̇ (N, n), |f| (N,), first bad sample, growth (N,), sign of det Ĵ (N,))`` by
         continuation from ``q0``
         (holonomic models: the independent coordinates are the independent speeds)."""
@@ -245,16 +270,21 @@ class Library:
         res, bad = np.zeros(N), np.zeros(1, np.int32)
         ind, dep = self._split(ind, dep, "coordinates")
         growth, sign = np.full(N, np.inf), np.zeros(N)
-        code = self.lib.ld_inverse_kinematics(ptr(self.params), N, ptr(t), ptr(qi), ptr(ui), ptr(udi), ptr(ind), ptr(dep),
+        code = self.lib.ld_inverse_kinematics(ptr(self.params), N, thread_count(N, threads), ptr(t), ptr(qi), ptr(ui), ptr(udi), ptr(ind), ptr(dep),
                                               float(tol), float(cond_limit), ptr(q), ptr(u), ptr(ud), ptr(res),
                                               ptr(growth), ptr(sign), ptr(bad))
         return CODES[code], q, u, ud, res, int(bad[0]), growth, sign
 
-    def context(self, t, q, ind_q, ind_u, tau, tol):
+    LAWS = {"constant": 0, "table": 1, "pd": 2, "computed_torque": 3}    # runtime.h: LD_LAW_*
+
+    def context(self, t, q, ind_q, ind_u, tau, tol, law=None):
         """The C right-hand side of one partition for :meth:`simulate` (an ``Rhs``): independent
         coordinates ``ind_q`` (n - m_h) and speeds ``ind_u`` (p), inputs ``tau`` (k,), Newton's
-        tolerance and reference ``(t, q)``, q (n,)."""
+        tolerance and reference ``(t, q)``, q (n,).  ``law``: None (the constant ``tau``) or the
+        input law's compiled form (:meth:`set_law`)."""
         ctx = self.Rhs(tol=float(tol), t_ref=float(t))
+        if law is not None:
+            self.set_law(ctx, **law)
         for what, idx, count, ind, dep in (("coordinates", ind_q, self.nq, "ind_q", "dep_q"),
                                            ("speeds", ind_u, self.p, "ind_u", "dep_u")):
             idx = self.check_indices(f"independent {what}", idx, count)[:count]
@@ -266,3 +296,27 @@ class Library:
 
     def simulate(self, rhs, sim) -> str:
         return CODES[self.lib.ld_simulate(ptr(self.params), ctypes.byref(rhs), ctypes.byref(sim))]
+
+    def set_law(self, ctx, kind, x, c, act=(), kp=(), kd=()):
+        """Give ``ctx`` the input law ``kind`` (a key of :data:`LAWS`): the piecewise polynomial of
+        breakpoints ``x`` (N + 1,) and coefficients ``c`` (order + 1, N, k), highest power first
+        (SciPy's ``PPoly``), as the table or the reference of the coordinates ``act`` (k indices),
+        with the gains ``kp``, ``kd`` (k,).  The arrays stay referenced by ``ctx``."""
+        x = np.ascontiguousarray(x, dtype=float)
+        c = np.asarray(c, dtype=float)
+        if kind not in self.LAWS or x.ndim != 1 or len(x) < 2 or c.shape[1:] != (len(x) - 1, self.k):
+            raise ValueError(f"input law {kind!r}: breakpoints {x.shape} and coefficients {c.shape} do not make a "
+                             f"piecewise polynomial of {self.k} inputs")
+        coef = np.ascontiguousarray(np.transpose(c, (1, 0, 2)))       # (N, order + 1, k): C's layout
+        ctx.law, ctx.pp_n, ctx.pp_order = self.LAWS[kind], len(x) - 1, len(c) - 1
+        ctx.pp_x, ctx.pp_c = x.ctypes.data_as(_D), coef.ctypes.data_as(_D)
+        ctx.keep = (x, coef)                                          # the memory C reads
+        if kind in ("pd", "computed_torque"):
+            act = self.check_indices("controlled coordinates", act, self.k)[:self.k]
+            ctx.act[:self.k] = act.tolist()
+            if kind == "computed_torque":
+                if self.k != self.p:
+                    raise ValueError(f"computed torque needs as many inputs as degrees of freedom ({self.k} != {self.p})")
+                ctx.act_dep[:self.m] = np.setdiff1d(np.arange(self.n), act).tolist()
+            for name, g in (("kp", kp), ("kd", kd)):
+                getattr(ctx, name)[:self.k] = self._rows(name, g, (1, self.k))[0].tolist()
