@@ -137,7 +137,7 @@ class _Reader:
         what comes after it on the way to the body frame."""
         mj, m = self.mj, self.m
         kind, name = int(mj.jnt_type[j]), identifier(self.joint_name(j, b))
-        qadr, vadr = mj.jnt_qposadr[j], mj.jnt_dofadr[j]
+        qadr = mj.jnt_qposadr[j]
         if kind == _FREE:
             if parent != BASE or mj.body_jntnum[b] > 1:
                 raise ModelError(f"joint {self.joint_name(j, b)!r}: a free joint is imported on a root body, alone")
@@ -397,7 +397,7 @@ class _Frames:
         return np.array(self.rows).reshape(len(self.rows), len(self.q))
 
 
-def _merged_inertial(mech, frames: _Frames, name: str, values):
+def _merged_inertial(mech, frames: _Frames, name: str):
     """One inertial for the bodies on frame ``name`` (mass, centre, central inertia in the MuJoCo
     body's components), or None."""
     parts = []
@@ -468,7 +468,7 @@ def save_mjcf(mechanism: Mechanism, path, q=None) -> Path:
             ET.SubElement(parent, "geom", type="capsule", size=repr(float(scale)), fromto=_text(np.r_[np.zeros(3), frames.pos[name]]),
                           contype="0", conaffinity="0", rgba="0.4 0.6 0.8 1")
         body = elements[name] = ET.SubElement(parent, "body", name=name, pos=_text(frames.pos[name]))
-        inertial = _merged_inertial(mech, frames, name, frames.values)
+        inertial = _merged_inertial(mech, frames, name)
         if inertial is not None:
             m, c, I = inertial
             ET.SubElement(body, "inertial", pos=_text(c), mass=repr(m),
