@@ -9,6 +9,7 @@ fewer threads, as starting one costs more than it saves there.
 """
 from __future__ import annotations
 
+import contextlib
 import contextvars
 import functools
 import os
@@ -39,21 +40,20 @@ _NOTE = """
     for bit; default ``$LOOPDYN_THREADS``, else the cores available, fewer for small batches)."""
 
 
+@contextlib.contextmanager
+def _scoped(threads):
+    """Batched compiled calls made inside use ``threads`` unless a call says otherwise."""
+    token = _ASKED.set(threads)
+    try:
+        yield
+    finally:
+        _ASKED.reset(token)
+
+
 def one_thread():
     """A context in which batched compiled calls use one thread unless told otherwise: for work
     already spread over processes (a sweep's chunks), where more would oversubscribe the cores."""
-    return _Scoped(1)
-
-
-class _Scoped:
-    def __init__(self, threads):
-        self.threads, self.token = threads, None
-
-    def __enter__(self):
-        self.token = _ASKED.set(self.threads)
-
-    def __exit__(self, *exc):
-        _ASKED.reset(self.token)
+    return _scoped(1)
 
 
 def takes_threads(algorithm):
@@ -64,7 +64,7 @@ def takes_threads(algorithm):
     def run(*args, threads=None, **kw):
         if threads is None:
             return algorithm(*args, **kw)
-        with _Scoped(_positive(threads, "threads")):
+        with _scoped(_positive(threads, "threads")):
             return algorithm(*args, **kw)
 
     run.__doc__ = (algorithm.__doc__ or "").rstrip() + "\n" + _NOTE
