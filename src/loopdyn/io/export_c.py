@@ -74,11 +74,12 @@ def reference(model) -> np.ndarray:
     return assemble(model)
 
 
-def partitions(model) -> tuple[list, list]:
+def partitions(model, q=None) -> tuple[list, list]:
     """The default independent speeds (P) and coordinates held by Newton (NQ) at the model's
-    reference assembly: the actuators when they are independent (as loopdyn's inverse dynamics)."""
+    reference assembly ``q`` (found when not given): the actuators when they are independent (as
+    loopdyn's inverse dynamics)."""
     from ..solve.partition import best_dependent, complement, default_independent
-    q = reference(model)
+    q = reference(model) if q is None else q
     speeds = [int(i) for i in default_independent(model, q)]
     if model.m_h == model.m:
         return speeds, speeds
@@ -203,14 +204,15 @@ int {prefix}_assemble(const double *p, double t, double *q, const int *ind_q, do
 def source(model, prefix: str) -> str:
     """``PREFIX.c``: the names and defaults, the model's generated source with its entry points
     renamed under the prefix, then the one-state entry points."""
-    speeds, coords = partitions(model)
+    q_ref = reference(model)
+    speeds, coords = partitions(model, q_ref)
     strings = lambda names: [_c_string(s) for s in names]          # noqa: E731
     data = [_array("char *const", f"{prefix}_coordinate_names", strings(model.coordinate_names)),
             _array("char *const", f"{prefix}_coordinate_units", strings(model.coordinate_units)),
             _array("char *const", f"{prefix}_input_names", strings(model.input_names)),
             _array("char *const", f"{prefix}_parameter_names", strings(model.parameter_names)),
             _array("double", f"{prefix}_parameter_values", model._p_list, repr),
-            _array("double", f"{prefix}_q_reference", [float(x) for x in reference(model)], repr),
+            _array("double", f"{prefix}_q_reference", [float(x) for x in q_ref], repr),
             _array("int", f"{prefix}_independent_speeds", speeds),
             _array("int", f"{prefix}_independent_coordinates", coords)]
     renames = [f"#define {name} {prefix}_{name}" for name in _RUNTIME_SYMBOLS]

@@ -78,8 +78,10 @@ def thread_count(samples: int, threads: int | None = None) -> int:
     threads = _ASKED.get() if threads is None else threads
     if threads is None:
         env = os.environ.get("LOOPDYN_THREADS", "").strip()
-        wanted = _positive(env, "LOOPDYN_THREADS") if env else cores()
-        return max(1, min(wanted, samples // MIN_SAMPLES))
+        wanted = _positive(env, "LOOPDYN_THREADS") if env else None
+        if samples < 2 * MIN_SAMPLES:              # one thread whatever the cores: no system call
+            return 1
+        return min(wanted or cores(), samples // MIN_SAMPLES)
     return max(1, min(_positive(threads, "threads"), samples))
 
 

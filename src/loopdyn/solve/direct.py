@@ -331,7 +331,8 @@ def simulate(model, t_span, q0=None, u0=None, tau=None, t_eval=None, method="DOP
     if not max_nfev >= 1:
         raise ModelError(f"max_nfev must be a positive number of evaluations, got {max_nfev!r}")
     fun_tau = _input_function(tau, model, (t0, t1))
-    lib = _backend(model, backend, tau, method)
+    law = tau.native_law(model) if _law(tau) and backend != "python" else None    # its compiled form, once
+    lib = _backend(model, backend, tau, method, law)
     start = initial_state(model, q0, u0, t0, project)
     q, u = start.q, start.u
     ind_q, ind_u, kappa = _choose(model, q, t0, independent)
@@ -344,10 +345,10 @@ def simulate(model, t_span, q0=None, u0=None, tau=None, t_eval=None, method="DOP
     report = _Progress(progress, marks, t1)
     run = _run_native if lib else _run_python
     opts = dict(method=method, rtol=rtol, atol=atol, max_step=max_step, cond_limit=cond_limit, max_nfev=int(max_nfev),
-                min_step=MIN_STEP * abs(t1 - t0))
+                min_step=MIN_STEP * abs(t1 - t0), law=law)
     status, message, nfev, partitions = run(lib, model, (t0, t1), q, u, (ind_q, ind_u, kappa), fun_tau, rec,
                                             opts, report)
-    if not lib and backend == "auto" and method == "DOP853" and _law(tau) and tau.native_law(model) is None:
+    if not lib and backend == "auto" and method == "DOP853" and _law(tau) and law is None:
         message += (" (on the reference path: the computed-torque controller is for another model or other "
                     "parameters, whose feed-forward the compiled loop does not evaluate)")
     if lib and backend == "auto" and status == "failed" and rec.t and nfev[0] < max_nfev:
@@ -382,13 +383,14 @@ def _output_times(t_eval, t0, t1):
     return out
 
 
-def _backend(model, backend, tau, method):
-    """The native library when the run can use it, else None."""
+def _backend(model, backend, tau, method, law=None):
+    """The native library when the run can use it, else None (``law``: the compiled form of an
+    input law ``tau``, None where it has none)."""
     if backend not in ("auto", "native", "python"):
         raise ValueError(f"backend must be 'auto', 'native' or 'python', got {backend!r}")
     if backend == "python":
         return None
-    compiled = not callable(tau) or (_law(tau) and tau.native_law(model) is not None)
+    compiled = not callable(tau) or law is not None
     applies = method == "DOP853" and compiled
     lib = native(model) if applies else None
     if backend == "native" and lib is None:
@@ -479,7 +481,7 @@ def _run_native(lib, model, span, q, u, chosen, fun_tau, rec, opts, report):
     rules at its returns."""
     rules = SimpleNamespace(choose=partial(_choose, model), kappa=partial(_kappa, model),
                             cannot_start=partial(_cannot_start, model), tolerance=_tolerance)
-    law = fun_tau.native_law(model) if _law(fun_tau) else None
+    law = opts["law"]
     tau = np.zeros(model.k) if law else fun_tau(span[0], q, u)
     status, message, *rest = integrate.simulate(lib, model, span, q, u, chosen, tau, rec, opts, report, rules, law)
     if status == "singular" and law and law["kind"] == "computed_torque":
