@@ -285,7 +285,9 @@ static int R(evaluate)(const ld_rhs_t *c, R(ld_work_t) *work, real t, const real
         for (int j = 0; j < LD_P; j++) v += B[i * LD_P + j] * y[LD_NQ + j];
         u[i] = v;
     }
-    {   /* the input law works in double: a controller does not need the long double repetition */
+    if (c->law == LD_LAW_CONSTANT) {           /* the common case: no copy of the state */
+        for (int j = 0; j < LD_K; j++) tau[j] = c->tau[j];
+    } else {   /* the input law works in double: a controller does not need the long double repetition */
         double qs[LD_N], us[LD_N], taus[SZ(LD_K)];
         for (int i = 0; i < LD_N; i++) { qs[i] = (double)q[i]; us[i] = (double)u[i]; }
         if (ld_inputs(c, work->law, (double)t, qs, us, taus)) return LD_SINGULAR;
