@@ -447,9 +447,7 @@ def save_mjcf(mechanism: Mechanism, path, q=None) -> Path:
     if mech.constraints or mech.nonholonomic:
         raise ModelError(f"mechanism {mech.name!r}: constraints other than loops ({', '.join(c.name for c in [*mech.constraints, *mech.nonholonomic])}) "
                          "have no MJCF form here")
-    frames = _Frames(mech)
-    for name in mech.frames:
-        frames.add(name)
+    frames = _placed_frames(mech)
     kinds = [_equality_kind(lp) for lp in mech.loops]
     A = frames.A
     root = ET.Element("mujoco", model=mech.name)
@@ -499,10 +497,15 @@ def save_mjcf(mechanism: Mechanism, path, q=None) -> Path:
 
 def joint_map(mechanism: Mechanism) -> np.ndarray:
     """``A`` (MuJoCo's dofs × n): the ``qpos`` of the joints :func:`save_mjcf` writes, ``A q``."""
-    frames = _Frames(mechanism)
-    for name in mechanism.frames:
+    return _placed_frames(mechanism).A
+
+
+def _placed_frames(mech: Mechanism) -> "_Frames":
+    """Every frame of ``mech`` as the bodies and joints :func:`save_mjcf` writes."""
+    frames = _Frames(mech)
+    for name in mech.frames:
         frames.add(name)
-    return frames.A
+    return frames
 
 
 def _joint_of_coordinate(A: np.ndarray, joints) -> dict:
