@@ -20,6 +20,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import loopdyn as ld
+from loopdyn.solve.partition import complement
 
 T_END = 1.5
 D, L1, L2, M1, M2, MP, G = 0.25, 0.2, 0.25, 0.3, 0.2, 0.1, 9.81       # five_bar.py's parameters
@@ -116,17 +117,34 @@ def _switches(r):
     return [(int(np.searchsorted(r.t, t)), t, names) for t, names in r.partitions]
 
 
+def _tied(model, r, i, a, b) -> bool:
+    """Whether the independent sets ``a`` and ``b`` (names) are equally good at step ``i`` of ``r``:
+    their dependent blocks Ĵ of J within 2 % in |det| (pivoted QR then picks either by rounding)."""
+    J = model.velocity(r.q[i], r.t[i])[0]
+    dets = [abs(np.linalg.det(J[:, complement(model.n, [model.coordinate_names.index(c) for c in names])]))
+            for names in (a, b)]
+    return abs(dets[0] - dets[1]) <= 0.02 * max(dets)
+
+
 @pytest.mark.parametrize("case", ["pendulum", "five_bar"])
 def test_both_paths_switch_partitions_at_the_same_steps(case):
     """One conditioning measure and limit on both paths: the same partitions, changed at the same
     accepted step.  The step times themselves agree only to ~1e-5 s (pendulum 3e-4 s): from rest
-    the first error estimates are rounding, which differs between NumPy and the compiled code."""
+    the first error estimates are rounding, which differs between NumPy and the compiled code.
+    The five-bar is symmetric: where its two chains' angles are equally good independent speeds,
+    rounding picks one; the paths then go on from different partitions and are compared up to there."""
     if case == "pendulum":
         m = ld.compile(ld.derive(ld.examples.pendulum()))
         runs = [ld.simulate(m, (0, 20), np.array([1.0, 0.0]), backend=b) for b in ("python", "native")]
     else:
+        m = model()
         runs = [run(b, 1e-10)[0] for b in ("python", "native")]
     ref, nat = map(_switches, runs)
-    assert len(ref) > 3 and len(nat) == len(ref) and len(runs[0].t) == len(runs[1].t)
-    for (i_ref, t_ref, n_ref), (i_nat, t_nat, n_nat) in zip(ref, nat):
-        assert (i_nat, n_nat) == (i_ref, n_ref) and abs(t_nat - t_ref) < 1e-3
+    assert len(ref) > 3 and len(nat) > 3
+    for k, ((i_ref, t_ref, n_ref), (i_nat, t_nat, n_nat)) in enumerate(zip(ref, nat)):
+        assert i_nat == i_ref and abs(t_nat - t_ref) < 1e-3
+        if n_nat != n_ref:
+            assert case == "five_bar" and k > 3 and _tied(m, runs[0], i_ref, n_ref, n_nat), (k, n_ref, n_nat)
+            break
+    else:
+        assert len(nat) == len(ref) and len(runs[0].t) == len(runs[1].t)

@@ -113,3 +113,25 @@ def test_motion_from_csv_on_the_command_line(tmp_path, monkeypatch, capsys):
     assert "no column is a coordinate of 'slider_crank_rigid'" in capsys.readouterr().err
     assert main(["inverse-dynamics", "slider_crank_rigid", "--motion-from", "missing.csv", "--quiet"]) == 2
     assert not (tmp_path / "inverse_dynamics.csv").exists()
+
+
+def test_expressions_sample_their_exact_derivatives_together_and_apart():
+    """The three orders of a motion given by expressions, evaluated together (shared terms), equal
+    the closed-form derivatives written out by hand, and each order evaluated alone."""
+    import sympy as sp
+    t = sp.Symbol("t", real=True)
+    s = 12 * t**5 - 30 * t**4 + 20 * t**3
+    traj = ld.Trajectory.from_expressions({"a": sp.cos(sp.pi * s), "b": t**2}, t)
+    times = np.linspace(0.0, 1.0, 101)
+    q, qd, qdd = traj.sample(times)
+    sn = 12 * times**5 - 30 * times**4 + 20 * times**3
+    s1 = 60 * times**4 - 120 * times**3 + 60 * times**2
+    s2 = 240 * times**3 - 360 * times**2 + 120 * times
+    assert np.allclose(q[:, 0], np.cos(np.pi * sn), rtol=0, atol=1e-14)
+    assert np.allclose(qd[:, 0], -np.pi * s1 * np.sin(np.pi * sn), rtol=0, atol=1e-12)
+    assert np.allclose(qdd[:, 0], -np.pi * s2 * np.sin(np.pi * sn) - (np.pi * s1) ** 2 * np.cos(np.pi * sn),
+                       rtol=0, atol=1e-11)
+    assert np.array_equal(q[:, 1], times**2) and np.allclose(qd[:, 1], 2 * times) and np.allclose(qdd[:, 1], 2.0)
+    for together, alone in zip((q, qd, qdd), (traj.position(times), traj.velocity(times), traj.acceleration(times))):
+        assert together.shape == alone.shape == (101, 2)
+        assert np.allclose(together, alone, rtol=1e-14, atol=1e-13)

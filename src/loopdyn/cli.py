@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import dataclasses
 import sys
 import tempfile
 import time
@@ -197,8 +198,7 @@ def _trajectory(args, mech):
         raise BadInput(f"no trajectory {name!r} in {mech.name!r} (trajectories: {', '.join(mech.trajectories)})")
     spec = mech.trajectories[name]
     traj = Trajectory.from_spec(spec, mech.t)
-    return traj if args.duration is None else Trajectory(traj.names, traj.position, traj.velocity,
-                                                         traj.acceleration, _duration(args.duration, spec.duration))
+    return traj if args.duration is None else dataclasses.replace(traj, duration=_duration(args.duration, spec.duration))
 
 
 def _motion_from(args, mech):
@@ -216,8 +216,7 @@ def _motion_from(args, mech):
         raise BadInput(f"--motion-from {args.motion_from}: no column is a coordinate of {mech.name!r} "
                        f"(coordinates: {', '.join(mech.coordinate_names())})")
     traj = Trajectory.from_csv(args.motion_from, names)
-    return traj if args.duration is None else Trajectory(traj.names, traj.position, traj.velocity,
-                                                         traj.acceleration, _duration(args.duration, traj.duration))
+    return traj if args.duration is None else dataclasses.replace(traj, duration=_duration(args.duration, traj.duration))
 
 
 def _outputs(args, default):

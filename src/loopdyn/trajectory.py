@@ -29,13 +29,15 @@ class Trajectory:
     velocity: object
     acceleration: object
     duration: float = 1.0
+    together: object = None     # t (N,) -> the three at once, where that is cheaper (shared terms)
 
     @classmethod
     def from_expressions(cls, exprs: dict, t: sp.Symbol | None = None, duration: float = 1.0) -> "Trajectory":
         """From SymPy expressions in ``t``, differentiated exactly (``{'q2': 2*pi*t}``)."""
         t = t if t is not None else sp.Symbol("t", real=True)
         names = tuple(exprs)
-        return cls(names, *_lambdified(tuple(sp.sympify(exprs[k]) for k in names), t), duration=duration)
+        position, velocity, acceleration, together = _lambdified(tuple(sp.sympify(exprs[k]) for k in names), t)
+        return cls(names, position, velocity, acceleration, duration, together)
 
     @classmethod
     def from_spec(cls, spec, t: sp.Symbol | None = None) -> "Trajectory":
@@ -83,20 +85,34 @@ class Trajectory:
 
     def sample(self, times):
         """``(q̄, q̄̇, q̄̈)``, each (N, p), at ``times`` (N,)."""
+        if self.together is not None:
+            return self.together(times)
         return self.position(times), self.velocity(times), self.acceleration(times)
 
 
 @functools.lru_cache(maxsize=64)
 def _lambdified(X: tuple, t) -> tuple:
-    """Position, velocity and acceleration functions of the expressions ``X`` in ``t``: built once
-    per motion (the derivatives and lambdify take ~0.1 s; a sweep asks for every chunk)."""
-    def wrap(fn):
+    """Position, velocity and acceleration functions of the expressions ``X`` in ``t``, and one
+    function of the three together: built once per motion (the derivatives and lambdify take
+    ~0.1 s; a sweep asks for every chunk).  Common subexpressions are evaluated once: the three
+    orders of the 2RSS+PPaP's motion at 10,000 times in 1.7 ms together against 7.8 ms apart."""
+    p = len(X)
+    orders = [[sp.diff(x, t, order) for x in X] for order in range(3)]
+
+    def columns(exprs):
+        fn = sp.lambdify(t, exprs, "numpy", cse=True)
+
         def call(times):
             times = np.asarray(times, dtype=float)
             cols = [np.broadcast_to(np.asarray(c, dtype=float), times.shape) for c in fn(times)]
             return np.stack(cols, axis=-1)
         return call
-    return tuple(wrap(sp.lambdify(t, [sp.diff(x, t, order) for x in X], "numpy")) for order in range(3))
+    every = columns([e for exprs in orders for e in exprs])
+
+    def together(times):
+        out = every(times)
+        return tuple(np.ascontiguousarray(out[..., k * p:(k + 1) * p]) for k in range(3))
+    return (*(columns(exprs) for exprs in orders), together)
 
 
 def quintic(sigma):

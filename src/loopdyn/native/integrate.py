@@ -107,8 +107,8 @@ class _Output:
         return f
 
     def drain(self, sim):
-        for i in range(sim.n_out):
-            self.rec.add(float(self.t[i]), self.q[i].copy(), self.u[i].copy())
+        k = sim.n_out
+        self.rec.extend(self.t[:k], self.q[:k], self.u[:k])
         sim.n_out = 0
         if self.t_eval is not None:
             self.rec.next = sim.i_eval

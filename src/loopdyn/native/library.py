@@ -141,7 +141,7 @@ class Library:
         self.Rhs = type("Rhs", (ctypes.Structure,), {"_fields_": [
             ("ind_q", ctypes.c_int * _sz(self.nq)), ("dep_q", ctypes.c_int * _sz(mh)),
             ("ind_u", ctypes.c_int * _sz(self.p)), ("dep_u", ctypes.c_int * _sz(m)),
-            ("tau", dbl * _sz(k)), ("tol", dbl), ("t_ref", dbl), ("q_ref", dbl * n), ("qd_ref", dbl * n),
+            ("tau", dbl * _sz(k)), ("tol", dbl), ("t_ref", dbl), ("q_ref", dbl * n), ("qd_ref", dbl * n), ("qdd_ref", dbl * n),
             ("q", dbl * n), ("u", dbl * n), ("qd", dbl * n), ("growth", dbl), ("shrink0", dbl), ("near", i32),
             ("nfev", ctypes.c_long), ("nfev_x", ctypes.c_long),
             ("law", i32), ("pp_n", i32), ("pp_order", i32), ("pp_x", _D), ("pp_c", _D),

@@ -453,7 +453,8 @@ static int rhs(ld_rhs_t *c, ld_sim_work_t *w, double t, const double *y, double 
 {
     double g = 0.0, shrink = 1.0;
     c->nfev++;
-    for (int i = 0; i < LD_N; i++) c->q[i] = c->q_ref[i] + (t - c->t_ref) * c->qd_ref[i];
+    const double dt = t - c->t_ref;
+    for (int i = 0; i < LD_N; i++) c->q[i] = c->q_ref[i] + dt * (c->qd_ref[i] + 0.5 * dt * c->qdd_ref[i]);
     const int code = evaluate(c, &w->d, t, y, c->q, c->u, c->qd, dy, &g, &shrink);
     if (!(c->shrink0 > 0.0)) c->shrink0 = shrink;
     c->near = shrink > LD_NEAR * c->shrink0;
@@ -469,6 +470,18 @@ static int rhs(ld_rhs_t *c, ld_sim_work_t *w, double t, const double *y, double 
     }
     c->growth = g;
     return code;
+}
+
+/* q̈ ≈ V u̇ (exact for the default speeds; V̇u + ẇ left out) of the last evaluation, in double:
+ * Newton's second-order guess of the next step's stages (rhs()), which saves a fifth of its LUs
+ * (2RSS+PPaP: 2.61 -> 2.16 per evaluation; a backward difference of q̇ saves half as many). */
+static void second_rate(const ld_sim_work_t *w, double *qdd)
+{
+    for (int i = 0; i < LD_N; i++) {
+        double s = 0.0;
+        for (int j = 0; j < LD_N; j++) s += w->d.acc.V[i * LD_N + j] * w->d.eval.ud[j];
+        qdd[i] = s;
+    }
 }
 
 /* Growth of the coordinate partition (∂f/∂q split by ind_q/dep_q) at c->q. */
@@ -617,6 +630,7 @@ static int simulate(ld_rhs_t *c, ld_sim_t *s, ld_sim_work_t *w)
         /* accepted: the last evaluation is the new state (FSAL), and Newton's new reference */
         memcpy(s->y, yn, sizeof(double) * NY);
         memcpy(s->f, K[STAGES], sizeof(double) * NY);
+        second_rate(w, c->qdd_ref);
         c->t_ref = s->t;
         memcpy(c->q_ref, c->q, sizeof c->q);
         memcpy(c->qd_ref, c->qd, sizeof c->qd);

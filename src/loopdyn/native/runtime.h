@@ -50,8 +50,8 @@ typedef struct {
     /* partition */
     int ind_q[SZ(LD_NQ)], dep_q[SZ(LD_MH)], ind_u[SZ(LD_P)], dep_u[SZ(LD_M)];
     double tau[SZ(LD_K)], tol;
-    /* Newton's reference: the last accepted state and its q̇ */
-    double t_ref, q_ref[LD_N], qd_ref[LD_N];
+    /* Newton's reference: the last accepted state, its q̇ and q̈ ≈ V u̇ (runtime.c: second_rate) */
+    double t_ref, q_ref[LD_N], qd_ref[LD_N], qdd_ref[LD_N];
     /* the last evaluation, reused when its state is accepted (the FSAL stage) */
     double q[LD_N], u[LD_N], qd[LD_N], growth;
     /* the spread of Ĵ's row sizes at the partition's first evaluation (0: not yet), and whether

@@ -85,18 +85,20 @@ class _Partitioned:
         self.dep_q = complement(model.n, ind_q)
         self.nfev = self.nfev_x = 0
         self.spread0 = None
-        self.accept(t, np.array(q, dtype=float), np.zeros(model.n))
+        self.accept(t, np.array(q, dtype=float), np.zeros(model.n), np.zeros(model.n))
 
-    def accept(self, t, q, qd):
+    def accept(self, t, q, qd, qdd):
         """Newton starts from here: trial stages of a step never move the reference, so a stage
-        that strays onto another assembly branch cannot drag the solution along."""
-        self.t_ref, self.q_ref, self.qd_ref = t, q, qd
+        that strays onto another assembly branch cannot drag the solution along.  Its guess is the
+        second-order Taylor step of q with q̈ ≈ V u̇ (exact for the default speeds), as the runtime's."""
+        self.t_ref, self.q_ref, self.qd_ref, self.qdd_ref = t, q, qd, qdd
 
     def state(self, t, y):
         """Full ``q`` and ``u`` from the independent ones (Newton, then eq. 12)."""
         model = self.model
         nq = len(self.ind_q)
-        q = self.q_ref + (t - self.t_ref) * self.qd_ref
+        dt = t - self.t_ref
+        q = self.q_ref + dt * (self.qd_ref + 0.5 * dt * self.qdd_ref)
         q[self.ind_q] = y[:nq]
         if model.m_h:
             # aimed below the tolerance, as the runtime's: the leftover is noise in every stage
@@ -109,11 +111,11 @@ class _Partitioned:
         return q, u, P
 
     def evaluate(self, t, y):
-        """``q, u, q̇, u̇`` (n,) at ``(t, y)``; repeated in long double where ``Ĵ``'s rows have
+        """``q, u, q̇, u̇, V u̇`` (n,) at ``(t, y)``; repeated in long double where ``Ĵ``'s rows have
         spread apart (a singular position is near: see :mod:`loopdyn.solve.extended`)."""
         q, u, P = self.state(t, y)
         tau = self.tau(t, q, u)
-        qd, ud, J = _accelerations(self.model, q, u, tau, t, P.B)
+        qd, ud, J, qdd = _accelerations(self.model, q, u, tau, t, P.B)
         spread = extended.row_spread(J) if self.model.m else 1.0
         self.spread0 = self.spread0 or spread
         if spread > extended.WINDOW * self.spread0:
@@ -124,7 +126,7 @@ class _Partitioned:
                 self.nfev_x += 1
             except (np.linalg.LinAlgError, SingularConfigurationError):
                 pass                                # keep the double answer
-        return q, u, qd, ud
+        return q, u, qd, ud, qdd
 
     budget = (np.inf, np.inf)       # evaluations allowed (max_nfev less those of earlier segments), max_nfev
 
@@ -133,12 +135,12 @@ class _Partitioned:
         if self.nfev > self.budget[0]:
             raise LoopdynError(integrate.gave_up(self.t_ref, self.budget[1]))
         try:
-            q, u, qd, ud = self.evaluate(t, y)
+            q, u, qd, ud, qdd = self.evaluate(t, y)
         except SingularConfigurationError:
             # a trial stage off the reachable set: NaN makes the integrator reject the step and
             # shrink it; a real singularity is caught at the accepted states
             return np.full(len(y), np.nan)
-        self._last = (t, y.copy(), q, u, qd)
+        self._last = (t, y.copy(), q, u, qd, qdd)
         return np.concatenate([qd[self.ind_q], ud[self.ind_u]])
 
     def accepted(self, t, y):
@@ -149,16 +151,17 @@ class _Partitioned:
         """
         last = getattr(self, "_last", None)
         if last is not None and last[0] == t and np.array_equal(last[1], y):
-            q, u, qd = last[2:]
+            q, u, qd, qdd = last[2:]
         else:
-            q, u, qd = self.evaluate(t, y)[:3]
-        self.accept(t, q, qd)
+            q, u, qd, _, qdd = self.evaluate(t, y)
+        self.accept(t, q, qd, qdd)
         return q, u
 
 
 def _accelerations(model, q, u, tau, t, B, precise=False):
-    """``q̇ = V u + w`` and ``u̇`` from the stacked system of eq. (20), for one state, and the
-    ``J`` they used; ``precise``: in long double (``q``, ``u``, ``B`` long double)."""
+    """``q̇ = V u + w`` and ``u̇`` from the stacked system of eq. (20), for one state, the ``J``
+    they used, and ``V u̇`` (q̈ but for V̇u + ẇ: Newton's guess at the next stages); ``precise``:
+    in long double (``q``, ``u``, ``B`` long double)."""
     M, h, Q, J, bias, V, wk = model.extended("dynamics", q, u, t) if precise else model.dynamics(q, u, t)
     BT = B.T
     A = np.vstack([BT @ M, J])                                     # eq. (20)
@@ -167,7 +170,7 @@ def _accelerations(model, q, u, tau, t, B, precise=False):
         ud = (extended.solve if precise else np.linalg.solve)(A, b)
     except np.linalg.LinAlgError:
         raise SingularConfigurationError("[BᵀM; J] (eq. 20)", np.inf, q, t=t, names=model.coordinate_names) from None
-    return V @ u + wk, ud, J
+    return V @ u + wk, ud, J, np.asarray(V @ ud, dtype=float)
 
 
 def mass_conditioning(model, q, u, ind_u, t=0.0) -> float:
@@ -201,12 +204,26 @@ def _input_function(tau, model, t_span=None):
     if _law(tau):
         tau.check(model, t_span)
         return tau                 # an input law: callable alike, and with a compiled form
-    if tau is None:
-        return lambda t, q, u: np.zeros(k)
     if callable(tau):
         return lambda t, q, u: np.asarray(tau(t, q, u), dtype=float).reshape(k)
-    const = np.asarray(tau, dtype=float).reshape(k)
-    return lambda t, q, u: const
+    return _Constant(np.zeros(k) if tau is None else np.asarray(tau, dtype=float).reshape(k))
+
+
+class _Constant:
+    """Constant inputs τ (k,) as a function ``(t, q, u) -> τ``."""
+
+    def __init__(self, tau):
+        self.tau = tau
+
+    def __call__(self, t, q, u):
+        return self.tau
+
+
+def _inputs_along(fun_tau, t, q, u, k) -> np.ndarray:
+    """The inputs (N, k) at N samples: constant ones at once, any other law sample by sample."""
+    if isinstance(fun_tau, _Constant):
+        return np.tile(fun_tau.tau, (len(t), 1))
+    return np.array([fun_tau(*row) for row in zip(t, q, u)]).reshape(len(t), k)
 
 
 def _choose(model, q, t, prefer=None):
@@ -240,15 +257,35 @@ def _kappa(model, q, t, ind_q, ind_u) -> float:
 
 
 class _Recorder:
-    """Output samples: every accepted step, or the requested times from the dense output."""
+    """Output samples: every accepted step, or the requested times from the dense output.  They
+    are kept as blocks (the compiled loop hands over one block per call), joined once at the end."""
 
     def __init__(self, t_eval, t0):
         self.t_eval = None if t_eval is None else np.asarray(t_eval, dtype=float)
-        self.t, self.q, self.u = [], [], []
+        self._blocks = []                   # (t (k,), q (k, n), u (k, n)), each its own copy
         self.next = 0 if self.t_eval is None else int(np.searchsorted(self.t_eval, t0))
 
     def add(self, t, q, u):
-        self.t.append(t), self.q.append(q), self.u.append(u)
+        self._blocks.append((np.array([t], dtype=float), np.array(q, dtype=float)[None], np.array(u, dtype=float)[None]))
+
+    def extend(self, t, q, u):
+        """Samples t (k,), q and u (k, n), copied."""
+        if len(t):
+            self._blocks.append((np.array(t, dtype=float), np.array(q, dtype=float), np.array(u, dtype=float)))
+
+    def __len__(self):
+        return sum(len(b[0]) for b in self._blocks)
+
+    def last(self) -> tuple:
+        """``(t, q, u)`` of the latest sample."""
+        t, q, u = self._blocks[-1]
+        return float(t[-1]), q[-1].copy(), u[-1].copy()
+
+    def arrays(self, n) -> tuple:
+        """``t (N,), q (N, n), u (N, n)`` of every sample."""
+        if not self._blocks:
+            return np.zeros(0), np.zeros((0, n)), np.zeros((0, n))
+        return tuple(np.concatenate(parts) for parts in zip(*self._blocks))
 
     def step(self, solver, rhs, q, u):
         if self.t_eval is None:
@@ -351,17 +388,16 @@ def simulate(model, t_span, q0=None, u0=None, tau=None, t_eval=None, method="DOP
     if not lib and backend == "auto" and method == "DOP853" and _law(tau) and law is None:
         message += (" (on the reference path: the computed-torque controller is for another model or other "
                     "parameters, whose feed-forward the compiled loop does not evaluate)")
-    if lib and backend == "auto" and status == "failed" and rec.t and nfev[0] < max_nfev:
+    if lib and backend == "auto" and status == "failed" and len(rec) and nfev[0] < max_nfev:
         # the compiled loop could not get across (a singular position crossed on the edge of the
         # rounding): the reference path carries on from the last output sample
-        tk, qk, uk = rec.t[-1], rec.q[-1], rec.u[-1]
+        tk, qk, uk = rec.last()
         more = _run_python(None, model, (tk, t1), qk, uk, _choose(model, qk, tk), fun_tau, rec,
                            opts | {"max_nfev": max_nfev - nfev[0]}, report)
         status, nfev, partitions = more[0], nfev + more[2], partitions + more[3]
         message = f"{more[1]} (the compiled run {message}; the reference path went on from t = {tk:.6g} s)"
-    t_arr = np.array(rec.t)
-    q_arr, u_arr = (np.array(x).reshape(-1, model.n) for x in (rec.q, rec.u))
-    tau_arr = np.array([fun_tau(*row) for row in zip(t_arr, q_arr, u_arr)]).reshape(len(t_arr), model.k)
+    t_arr, q_arr, u_arr = rec.arrays(model.n)
+    tau_arr = _inputs_along(fun_tau, t_arr, q_arr, u_arr, model.k)
     res = float(np.abs(model.position(q_arr, t_arr)[0]).max()) if model.m_h and len(t_arr) else 0.0
     return SimulationResult(t_arr, q_arr, u_arr, tau_arr, tuple(model.coordinate_names), tuple(model.input_names),
                             status, message, int(nfev[0]), tuple(partitions), res, int(nfev[1]), start,
