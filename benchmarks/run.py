@@ -37,6 +37,7 @@ from loopdyn.cache import cached_model  # noqa: E402
 from loopdyn.native.library import native, ptr  # noqa: E402
 from loopdyn.solve.partition import (choose_independent, complement, default_independent, partition,  # noqa: E402
                                      resolve_indices)
+import flops  # noqa: E402
 from sympy_route import SympyModel  # noqa: E402
 
 MECHANISMS = {
@@ -345,6 +346,7 @@ def compare(name, mech, samples, solvers):
             fig[f"sympy_{solver}"]["sim_agreement"] = float(np.abs(final - r.q[-1]).max())
     idfig, kin = inverse_dynamics_figures(mech, model, samples)
     fig |= idfig
+    fig["limits"] = flops.limits(model)
     fig.pop("call")
     return model, fig, kin
 
@@ -554,6 +556,10 @@ def main(argv=None):
     print(table(results, rows))
     print(peer_table(peers, results))
     print(thread_table(scaling))
+    print("Against the counted-flop limit (benchmarks/flops.py; ID through the API over the trajectory's "
+          "samples, RHS compiled per state):")
+    print(flops.table([(name, fig["limits"], fig["id_us"], fig["rhs_batch_us"]) for name, fig in results.items()
+                       if np.isfinite(fig.get("id_us", np.nan))]))
     if args.json:
         args.json.write_text(json.dumps({"machine": platform.platform(), "quick": args.quick, "mechanisms": results,
                                          "peers": peers, "growth": rows,

@@ -37,7 +37,7 @@ def test_benchmark_quick_run(tmp_path):
     run = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "run.py"), "--quick", "--json", str(out)],
                          capture_output=True, text=True, timeout=600)
     assert run.returncode == 0, run.stderr[-3000:]
-    assert "SymPy CRAMER" in run.stdout and "Pinocchio" in run.stdout
+    assert "SymPy CRAMER" in run.stdout and "Pinocchio" in run.stdout and "counted-flop limit" in run.stdout
     figures = json.loads(out.read_text())
     for name in ("five_bar", "rss_ppap"):
         fig = figures["mechanisms"][name]
@@ -45,6 +45,9 @@ def test_benchmark_quick_run(tmp_path):
         assert fig["sympy_CRAMER"]["rhs_error"] < 1e-9           # = SymPy's KanesMethod
         assert fig["sim_residual"] <= 1e-9 and fig["sim_status"] == "finished"
         assert fig["sympy_CRAMER"]["sim_agreement"] < 1e-3       # the same motion, integrated two ways
+        # no evaluation beats the machine: the counted-flop limit lies below what each one takes
+        lim = fig["limits"]
+        assert 0 < lim["id_limit_us"] < fig["id_us"] and 0 < lim["rhs_limit_us"] < fig["rhs_batch_us"]
     # Pinocchio's lean loop on its own spanning tree (an independent engine): the same τ as
     # loopdyn's eq. (19), and its KKT forward dynamics under that τ gives back loopdyn's u̇
     # (measured 4e-16 / 5e-15 on τ up to 1 / 15; 7e-14 / 1.5e-13 on u̇ up to 22 / 56)
@@ -69,3 +72,14 @@ def test_benchmark_quick_run(tmp_path):
     else:
         assert "MuJoCo is not installed" in run.stderr
     assert [r["N"] for r in figures["growth"]] == [2, 5]
+
+
+def test_flop_count_of_printed_expressions():
+    """The counter behind the counted-flop limit (benchmarks/flops.py): binary operators, not signs;
+    sin and cos of one argument one sincos; other calls apart."""
+    import flops
+    pairs = {"sin": set(), "cos": set()}
+    assert flops.expression_flops(" -_x1*_q2 + (-_x3)/(0.5) - sqrt(_x4);", pairs) == (5, 0)
+    assert flops.expression_flops(" sin(_q3 - _q5)*cos(_q3 - _q5) + pow(_x2, 3)*exp(-_x1);", pairs) == (5, 2)
+    assert pairs == {"sin": {"_q3 - _q5"}, "cos": {"_q3 - _q5"}}
+    assert flops.expression_flops(" (0.25)*_p1*_x0 + 1e-3*_x2 - 2.5E+10*_x12;", pairs) == (6, 0)
