@@ -47,6 +47,7 @@ LD_KERNEL static LD_INLINE void R(lu_solve)(int n, const real *a, const int *piv
 
 /* lu() and lu_solve() not inlined, for the whole stacked system of eq. (20): at its size (LD_N)
  * an inlined copy only makes the build slower (the N = 10 four-bar 1.5 -> 2.1 s) */
+#if !LD_SPARSE
 #if defined(__GNUC__)
 __attribute__((noinline))
 #endif
@@ -55,6 +56,7 @@ static int R(lu_stacked)(real *a, int *piv) { return R(lu)(LD_N, a, piv); }
 __attribute__((noinline))
 #endif
 static void R(lu_solve_stacked)(const real *a, const int *piv, real *b) { R(lu_solve)(LD_N, a, piv, b, 1); }
+#endif
 
 static real R(max_abs)(int n, const real *x)
 {
@@ -66,16 +68,86 @@ static real R(max_abs)(int n, const real *x)
 /* 1 / the largest entry of a row of LD_N: each row of a Jacobian is scaled to unit size before it
  * is factored, since near a singular position whole rows shrink together (the flat N four-bar),
  * and scaled they stay well conditioned. */
-static real R(row_scale)(const real *row)
+LD_MAYBE_UNUSED static real R(row_scale)(const real *row)
 {
     const real big = R(max_abs)(LD_N, row);
     return big > 0.0 ? 1.0 / big : 1.0;
 }
 
+#if LD_SPARSE && !defined(LD_PLAN_DEFINED)      /* once, whatever the precision */
+#define LD_PLAN_DEFINED
+/* The columns of a dependent block in the order of their first appearance down its rows, which
+ * makes Ĵ of a loop-structured mechanism banded (its rows come loop by loop): kl and ku its lower
+ * and upper bandwidths in that order, and Ĵ stored by rows of its band and fill (LAPACK's gbtrf
+ * layout by rows): entry (i, j) at i * ld + j - i + kl, ld = 2 kl + ku + 1.  Made for one
+ * partition at its first use and checked at each (the partition is chosen at run time): any
+ * partition works, a wide band only costs more (kl = ku = rows - 1 is the dense LU). */
+typedef struct {
+    int made, rows, has_ind, kl, ku, ld;
+    int ind[SZ(LD_N)], dep[SZ(LD_M)];
+    int slot[LD_N];          /* coordinate c: its column of Ĵ (>= 0), or -1 - j for ind[j] */
+    int order[SZ(LD_M)];     /* Ĵ's column s: its index in dep */
+    int to[SZ(LD_NNZ)];      /* nonzero e of the pattern: its place in the band (>= 0), or -1 - its
+                              * place in [A_ind | w] (rows x (nind + 1)) */
+    double sign;             /* of the column permutation (det Ĵ in dep's order has sign * this) */
+} ld_plan_t;
+
+static int plan_fits(const ld_plan_t *P, int rows, const int *ind, const int *dep)
+{
+    if (!P->made || P->rows != rows || P->has_ind != (ind != NULL)) return 0;
+    if (memcmp(P->dep, dep, sizeof(int) * rows)) return 0;
+    return !ind || !memcmp(P->ind, ind, sizeof(int) * (LD_N - rows));
+}
+
+static void plan_make(ld_plan_t *P, const ld_pattern_t *pat, int rows, const int *ind, const int *dep)
+{
+    const int unset = LD_N, cols = LD_N - rows + 1;
+    int next = 0, cycles = 0, seen[SZ(LD_M)];
+    P->rows = rows, P->has_ind = ind != NULL, P->kl = P->ku = 0;
+    for (int c = 0; c < LD_N; c++) P->slot[c] = -1;                /* independent, ind not given */
+    for (int j = 0; ind && j < LD_N - rows; j++) P->ind[j] = ind[j], P->slot[ind[j]] = -1 - j;
+    for (int j = 0; j < rows; j++) P->dep[j] = dep[j], P->slot[dep[j]] = unset;
+    for (int i = 0; i < rows; i++)
+        for (int e = pat->ptr[i]; e < pat->ptr[i + 1]; e++)
+            if (P->slot[pat->col[e]] == unset) P->slot[pat->col[e]] = next++;
+    for (int j = 0; j < rows; j++)                 /* a column no row touches (Ĵ singular) */
+        if (P->slot[dep[j]] == unset) P->slot[dep[j]] = next++;
+    for (int j = 0; j < rows; j++) P->order[P->slot[dep[j]]] = j, seen[j] = 0;
+    for (int i = 0; i < rows; i++)
+        for (int e = pat->ptr[i]; e < pat->ptr[i + 1]; e++) {
+            const int s = P->slot[pat->col[e]];
+            if (s < 0) continue;
+            P->kl = i - s > P->kl ? i - s : P->kl;
+            P->ku = s - i > P->ku ? s - i : P->ku;
+        }
+    P->ld = 2 * P->kl + P->ku + 1;
+    for (int i = 0; i < rows; i++)
+        for (int e = pat->ptr[i]; e < pat->ptr[i + 1]; e++) {
+            const int s = P->slot[pat->col[e]];
+            P->to[e] = s >= 0 ? i * P->ld + s - i + P->kl : -1 - (i * cols + (-1 - s));
+        }
+    for (int j = 0; j < rows; j++) {               /* the permutation's sign from its cycles */
+        if (seen[j]) continue;
+        cycles++;
+        for (int k = j; !seen[k]; k = P->order[k]) seen[k] = 1;
+    }
+    P->sign = (rows - cycles) % 2 ? -1.0 : 1.0;
+    P->made = 1;
+}
+/* the largest scratch of eliminate(): rows x (nind + 1) for J or for ∂f/∂q */
+#define LD_XMAX (LD_M * (LD_P + 1) > LD_MH * (LD_NQ + 1) ? LD_M * (LD_P + 1) : LD_MH * (LD_NQ + 1))
+#endif
+
 /* The row-scaled LU of a dependent block Ĵ, kept to solve further right-hand sides. */
 typedef struct {
     int n, piv[SZ(LD_M)];
-    real lu[SZ(LD_M * LD_M)], sc[SZ(LD_M)];
+#if LD_SPARSE
+    ld_plan_t plan;          /* the sparse path: band holds the banded LU of Ĵ in the plan's layout */
+    real band[SZ(LD_M * 3 * LD_M)], dinv[SZ(LD_M)], tmp[SZ(LD_XMAX)];
+#else
+    real lu[SZ(LD_M * LD_M)];
+#endif
+    real sc[SZ(LD_M)];
 } R(ld_factor_t);
 
 /* The chain's work arrays in this precision, one set for each function below that needs them
@@ -88,10 +160,16 @@ typedef struct {
         real wk[LD_N], X[SZ(LD_M * (LD_P + 1))], B[SZ(LD_N * LD_P)], A[LD_N * LD_N], f[LD_N];
         int piv[LD_N];
         R(ld_factor_t) F;
+#if LD_SPARSE
+        real d[LD_N], Md[LD_N], MB[SZ(LD_N * LD_P)], r[SZ(LD_M)];
+#endif
     } acc;                                   /* accelerations() */
     struct {
         real f[SZ(LD_MH)], Phi[SZ(LD_MH * LD_N)], A[SZ(LD_MH * LD_MH)];
         int piv[SZ(LD_MH)];
+#if LD_SPARSE
+        R(ld_factor_t) F;
+#endif
     } newton;                                /* newton() */
     struct {
         real J[SZ(LD_M * LD_N)], w[SZ(LD_M)], V[LD_N * LD_N], wk[LD_N], X[SZ(LD_M * (LD_P + 1))];
@@ -102,16 +180,10 @@ typedef struct {
     struct ld_law_work *law;                 /* the input law's (evaluate() only; runtime.c) */
 } R(ld_work_t);
 
-/* Ĵ⁻¹ b in place for a right-hand side b (F->n) in the unscaled rows. */
-LD_MAYBE_UNUSED static void R(factor_solve)(const R(ld_factor_t) *F, real *b)
-{
-    for (int i = 0; i < F->n; i++) b[i] *= F->sc[i];
-    R(lu_solve)(F->n, F->lu, F->piv, b, 1);
-}
 
 /* The sign of det Ĵ (rows scaled, which keeps it) from its factors: along a continuous motion it
  * changes only through a singular configuration, however far apart the samples. */
-static double R(lu_sign)(int n, const real *lu, const int *piv)
+LD_MAYBE_UNUSED static double R(lu_sign)(int n, const real *lu, const int *piv)
 {
     double sign = 1.0;
     for (int k = 0; k < n; k++) {
@@ -123,16 +195,162 @@ static double R(lu_sign)(int n, const real *lu, const int *piv)
 
 LD_MAYBE_UNUSED static double R(factor_sign)(const R(ld_factor_t) *F)
 {
+#if LD_SPARSE
+    double sign = F->plan.sign;
+    for (int k = 0; k < F->n; k++) {
+        if (F->piv[k] != k) sign = -sign;
+        if (F->band[k * F->plan.ld + F->plan.kl] < 0.0) sign = -sign;
+    }
+    return sign;
+#else
     return R(lu_sign)(F->n, F->lu, F->piv);
+#endif
+}
+
+#if LD_SPARSE
+/* --- the sparse path: Ĵ banded in the plan's column order, J and M read by their patterns ------- */
+/* Ĵ of the rows x LD_N matrix A (pattern pat) split by ind/dep (ind may be NULL) into f's band:
+ * each row scaled to unit size as on the dense path (row_scale: the largest of its nonzeros). */
+static void R(band_fill)(R(ld_factor_t) *f, const ld_pattern_t *pat, int rows, const real *A, const int *ind,
+                         const int *dep)
+{
+    ld_plan_t *P = &f->plan;
+    if (!plan_fits(P, rows, ind, dep)) plan_make(P, pat, rows, ind, dep);
+    f->n = rows;
+    memset(f->band, 0, sizeof(real) * rows * P->ld);
+    for (int i = 0; i < rows; i++) {
+        real big = 0.0;
+        for (int e = pat->ptr[i]; e < pat->ptr[i + 1]; e++) {     /* as max_abs(), NaN and all */
+            const real v = fabs(A[i * LD_N + pat->col[e]]);
+            big = v > big ? v : big;
+        }
+        const real sc = f->sc[i] = big > 0.0 ? 1.0 / big : 1.0;
+        for (int e = pat->ptr[i]; e < pat->ptr[i + 1]; e++)
+            if (P->to[e] >= 0) f->band[P->to[e]] = sc * A[i * LD_N + pat->col[e]];
+    }
+}
+
+/* The LU with partial pivoting of band_fill()'s Ĵ in place, as LAPACK's gbtf2: a pivot comes from
+ * the kl rows below the diagonal, U's rows grow to kl + ku past it, L's multipliers stay where
+ * they were computed (band_solve() applies the row swaps step by step).  O(rows kl (kl + ku)). */
+LD_KERNEL static int R(band_lu)(R(ld_factor_t) *f)
+{
+    const int n = f->n, kl = f->plan.kl, w = f->plan.kl + f->plan.ku, ld = f->plan.ld;
+    real *a = f->band + kl;                      /* (i, j) at a[i * (ld - 1) + j] */
+    const int st = ld - 1;
+    for (int k = 0; k < n; k++) {
+        const int last = k + kl < n - 1 ? k + kl : n - 1, end = k + w < n - 1 ? k + w : n - 1;
+        int p = k;
+        real big = fabs(a[k * st + k]);
+        for (int i = k + 1; i <= last; i++)
+            if (fabs(a[i * st + k]) > big) { big = fabs(a[i * st + k]); p = i; }
+        f->piv[k] = p;
+        if (!(big > 0.0) || !isfinite(big)) return LD_SINGULAR;
+        real *restrict rk = a + k * st;
+        if (p != k) {
+            real *restrict rp = a + p * st;
+            for (int j = k; j <= end; j++) { real t = rk[j]; rk[j] = rp[j]; rp[j] = t; }
+        }
+        const real inv = f->dinv[k] = 1.0 / rk[k];
+        for (int i = k + 1; i <= last; i++) {
+            real *restrict ri = a + i * st;
+            const real l = ri[k] * inv;
+            ri[k] = l;
+            if (l != 0.0)
+                for (int j = k + 1; j <= end; j++) ri[j] -= l * rk[j];
+        }
+    }
+    return LD_OK;
+}
+
+/* Solve with band_lu()'s factors for nrhs right-hand sides b (rows x nrhs, row stride ldb) in Ĵ's
+ * row order; the solution comes out in the plan's column order. */
+LD_KERNEL static void R(band_solve)(const R(ld_factor_t) *f, real *b, int nrhs, int ldb)
+{
+    const int n = f->n, kl = f->plan.kl, w = f->plan.kl + f->plan.ku, st = f->plan.ld - 1;
+    const real *a = f->band + kl;
+    for (int k = 0; k < n; k++) {
+        const int p = f->piv[k], last = k + kl < n - 1 ? k + kl : n - 1;
+        real *restrict bk = b + k * ldb;
+        if (p != k)
+            for (int j = 0; j < nrhs; j++) { real t = bk[j]; bk[j] = b[p * ldb + j]; b[p * ldb + j] = t; }
+        for (int i = k + 1; i <= last; i++) {
+            const real l = a[i * st + k];
+            if (l != 0.0)
+                for (int j = 0; j < nrhs; j++) b[i * ldb + j] -= l * bk[j];
+        }
+    }
+    for (int i = n - 1; i >= 0; i--) {
+        const int end = i + w < n - 1 ? i + w : n - 1;
+        const real *ri = a + i * st;
+        real *restrict bi = b + i * ldb;
+        for (int k = i + 1; k <= end; k++)
+            if (ri[k] != 0.0)
+                for (int j = 0; j < nrhs; j++) bi[j] -= ri[k] * b[k * ldb + j];
+        for (int j = 0; j < nrhs; j++) bi[j] *= f->dinv[i];   /* off the chain of divisions */
+    }
+}
+
+/* Y (rows x cols, the plan's column order) into X (the same, dep's order). */
+static void R(band_unpermute)(const R(ld_factor_t) *f, const real *Y, int cols, real *X)
+{
+    for (int s = 0; s < f->n; s++)
+        for (int c = 0; c < cols; c++) X[f->plan.order[s] * cols + c] = Y[s * cols + c];
+}
+
+/* eliminate() on the sparse path (same arguments, pattern pat of A); without w the last column of
+ * X is zero and not solved for. */
+static int R(eliminate_banded)(const ld_pattern_t *pat, int rows, const real *A, const real *w, const int *ind,
+                               const int *dep, real *X, real *growth, R(ld_factor_t) *f)
+{
+    const int nind = LD_N - rows, cols = nind + 1;
+    real *restrict Y = f->tmp;
+    R(band_fill)(f, pat, rows, A, ind, dep);
+    memset(Y, 0, sizeof(real) * rows * cols);
+    for (int i = 0; i < rows; i++) {
+        const real sc = f->sc[i];
+        for (int e = pat->ptr[i]; e < pat->ptr[i + 1]; e++)
+            if (f->plan.to[e] < 0) Y[-1 - f->plan.to[e]] = -sc * A[i * LD_N + pat->col[e]];
+        if (w) Y[i * cols + nind] = -sc * w[i];
+    }
+    if (R(band_lu)(f)) return LD_SINGULAR;
+    R(band_solve)(f, Y, w ? cols : nind, cols);
+    R(band_unpermute)(f, Y, cols, X);
+    real big = 0.0, all = 0.0;
+    for (int i = 0; i < rows; i++) {
+        for (int j = 0; j < nind; j++) big = fabs(X[i * cols + j]) > big ? fabs(X[i * cols + j]) : big;
+        all = fabs(X[i * cols + nind]) > all ? fabs(X[i * cols + nind]) : all;
+    }
+    if (growth) *growth = big;
+    return isfinite(big) && isfinite(all) ? LD_OK : LD_SINGULAR;
+}
+#endif
+
+/* Ĵ⁻¹ b in place for a right-hand side b (F->n) in the unscaled rows. */
+LD_MAYBE_UNUSED static void R(factor_solve)(const R(ld_factor_t) *F, real *b)
+{
+    for (int i = 0; i < F->n; i++) b[i] *= F->sc[i];
+#if LD_SPARSE
+    real y[SZ(LD_M)];
+    for (int i = 0; i < F->n; i++) y[i] = b[i];
+    R(band_solve)(F, y, 1, 1);
+    R(band_unpermute)(F, y, 1, b);
+#else
+    R(lu_solve)(F->n, F->lu, F->piv, b, 1);
+#endif
 }
 
 /* X = Ĵ⁻¹ [-A_ind | -w] for a rows x LD_N matrix A (J or ∂f/∂q) split by ind/dep: the
- * dependent rows of B and d in eq. (12).  X is rows x (nind + 1); w may be NULL.
+ * dependent rows of B and d in eq. (12).  X is rows x (nind + 1); w may be NULL; pat: A's pattern (the sparse path's, LD_PATTERN).
  * *growth = max |X[:, :nind]|, which grows like 1/σ_min(Ĵ): the cheap conditioning proxy.
  * The factors of Ĵ are left in *f. */
-LD_KERNEL static int R(eliminate)(int rows, const real *A, const real *w, const int *ind, const int *dep,
-                     real *X, real *growth, R(ld_factor_t) *f)
+LD_KERNEL static int R(eliminate)(const ld_pattern_t *pat, int rows, const real *A, const real *w, const int *ind,
+                                  const int *dep, real *X, real *growth, R(ld_factor_t) *f)
 {
+#if LD_SPARSE
+    return R(eliminate_banded)(pat, rows, A, w, ind, dep, X, growth, f);
+#else
+    (void)pat;
     const int nind = LD_N - rows, cols = nind + 1;
     f->n = rows;
     for (int i = 0; i < rows; i++) {
@@ -149,6 +367,7 @@ LD_KERNEL static int R(eliminate)(int rows, const real *A, const real *w, const 
         *growth = big;
     }
     return isfinite(R(max_abs)(rows * cols, X)) ? LD_OK : LD_SINGULAR;
+#endif
 }
 
 /* B (LD_N x LD_P) and d (LD_N) of eq. (12) from X of eliminate(). */
@@ -180,11 +399,84 @@ LD_KERNEL static void R(project)(const real *B, const real *Y, int cols, int ldy
     }
 }
 
-/* u̇ from the stacked system [BᵀM; J] u̇ = [Bᵀ(Qτ - h); -(J̇u + ẇ)] (eq. 20), and q̇ = V u + wk.
- * B (LD_N x LD_P) of the partition ind_u/dep_u at the state, or NULL to form it here. */
-static int R(accelerations)(R(ld_work_t) *work, const real *q, const real *u, real t, const real *tau,
-                            const int *ind_u, const int *dep_u, const real *B, real *qd, real *ud)
+/* out = add + A x for an LD_N x LD_N matrix A (q̇ = V u + wk, r = M u̇ + h; add may be NULL), over
+ * A's nonzeros (pattern pat) on the sparse path: the same sums, less the zero terms. */
+static void R(mv)(const ld_pattern_t *pat, const real *A, const real *x, const real *add, real *out)
 {
+#if LD_SPARSE
+    for (int i = 0; i < LD_N; i++) {
+        real s = add ? add[i] : 0.0;
+        for (int e = pat->ptr[i]; e < pat->ptr[i + 1]; e++) s += A[i * LD_N + pat->col[e]] * x[pat->col[e]];
+        out[i] = s;
+    }
+#else
+    (void)pat;
+    for (int i = 0; i < LD_N; i++) {
+        real s = add ? add[i] : 0.0;
+        for (int j = 0; j < LD_N; j++) s += A[i * LD_N + j] * x[j];
+        out[i] = s;
+    }
+#endif
+}
+
+#if LD_SPARSE
+/* accelerations() on the sparse path, eq. (20) in null-space form: u̇ = B a + d̄ with d̄_dep =
+ * -Ĵ⁻¹(J̇u + ẇ), d̄_ind = 0 (a particular solution of the constraint rows), and the p x p system
+ * (BᵀMB) a = Bᵀ(Qτ - h - M d̄) the stacked one reduces to: the same solution in O(n p²) past the
+ * groups, with M read by its pattern.  F: the factors of Ĵ that B was made from (NULL with B). */
+static int R(accelerations_null)(R(ld_work_t) *work, const real *q, const real *u, real t, const real *tau,
+                                 const int *ind_u, const int *dep_u, const real *B, const R(ld_factor_t) *F,
+                                 real *qd, real *ud)
+{
+    real *restrict M = work->acc.M, *restrict h = work->acc.h, *restrict Q = work->acc.Q, *restrict J = work->acc.J;
+    real *restrict bias = work->acc.bias, *restrict V = work->acc.V, *restrict wk = work->acc.wk;
+    real *restrict X = work->acc.X, *restrict Bs = work->acc.B, *restrict A = work->acc.A, *restrict f = work->acc.f;
+    real *restrict d = work->acc.d, *restrict Md = work->acc.Md, *restrict MB = work->acc.MB, *restrict r = work->acc.r;
+    const ld_pattern_t *pm = LD_PATTERN(M);
+    R(ld_dynamics)(q, u, t, work->p, M, h, Q, J, bias, V, wk);
+    for (int j = 0; j < LD_P; j++) d[ind_u[j]] = 0.0;
+    if (!B) {          /* B and d̄ from one solve: X = Ĵ⁻¹[-J_ind | -(J̇u + ẇ)] */
+        if (R(eliminate)(LD_PATTERN(J), LD_M, J, bias, ind_u, dep_u, X, NULL, &work->acc.F)) return LD_SINGULAR;
+        R(spread)(X, ind_u, dep_u, Bs, d);
+        B = Bs;
+    } else {
+        for (int i = 0; i < LD_M; i++) r[i] = -bias[i];
+        R(factor_solve)(F, r);
+        for (int i = 0; i < LD_M; i++) d[dep_u[i]] = r[i];
+    }
+    R(mv)(pm, M, d, NULL, Md);
+    for (int i = 0; i < LD_N; i++) {
+        f[i] = -h[i] - Md[i];
+        for (int j = 0; j < LD_K; j++) f[i] += Q[i * SZ(LD_K) + j] * tau[j];
+        for (int c = 0; c < LD_P; c++) MB[i * LD_P + c] = 0.0;
+        for (int e = pm->ptr[i]; e < pm->ptr[i + 1]; e++)
+            for (int c = 0; c < LD_P; c++) MB[i * LD_P + c] += M[i * LD_N + pm->col[e]] * B[pm->col[e] * LD_P + c];
+    }
+    R(project)(B, MB, LD_P, LD_P, f, A, ud);          /* BᵀMB into A, Bᵀ(...) into ud[:LD_P] */
+    if (R(lu)(LD_P, A, work->acc.piv)) return LD_SINGULAR;
+    R(lu_solve)(LD_P, A, work->acc.piv, ud, 1);
+    for (int c = 0; c < LD_P; c++) f[c] = ud[c];
+    for (int i = 0; i < LD_N; i++) {
+        real v = d[i];
+        for (int c = 0; c < LD_P; c++) v += B[i * LD_P + c] * f[c];
+        ud[i] = v;
+    }
+    R(mv)(LD_PATTERN(V), V, u, wk, qd);
+    return isfinite(R(max_abs)(LD_N, ud)) ? LD_OK : LD_SINGULAR;
+}
+#endif
+
+/* u̇ from the stacked system [BᵀM; J] u̇ = [Bᵀ(Qτ - h); -(J̇u + ẇ)] (eq. 20), and q̇ = V u + wk.
+ * B (LD_N x LD_P) of the partition ind_u/dep_u at the state, or NULL to form it here; F the
+ * factors of Ĵ B was made from (read on the sparse path only). */
+static int R(accelerations)(R(ld_work_t) *work, const real *q, const real *u, real t, const real *tau,
+                            const int *ind_u, const int *dep_u, const real *B, const R(ld_factor_t) *F, real *qd,
+                            real *ud)
+{
+#if LD_SPARSE
+    return R(accelerations_null)(work, q, u, t, tau, ind_u, dep_u, B, F, qd, ud);
+#else
+    (void)F;
     real *restrict M = work->acc.M, *restrict h = work->acc.h, *restrict Q = work->acc.Q, *restrict J = work->acc.J;
     real *restrict bias = work->acc.bias;
     real *restrict V = work->acc.V, *restrict wk = work->acc.wk, *restrict X = work->acc.X;
@@ -193,7 +485,7 @@ static int R(accelerations)(R(ld_work_t) *work, const real *q, const real *u, re
     int *piv = work->acc.piv;
     R(ld_dynamics)(q, u, t, work->p, M, h, Q, J, bias, V, wk);
     if (!B) {
-        if (LD_M && R(eliminate)(LD_M, J, NULL, ind_u, dep_u, X, NULL, &work->acc.F)) return LD_SINGULAR;
+        if (LD_M && R(eliminate)(LD_PATTERN(J), LD_M, J, NULL, ind_u, dep_u, X, NULL, &work->acc.F)) return LD_SINGULAR;
         R(spread)(X, ind_u, dep_u, Bs, NULL);
         B = Bs;
     }
@@ -208,12 +500,9 @@ static int R(accelerations)(R(ld_work_t) *work, const real *q, const real *u, re
     }
     if (R(lu_stacked)(A, piv)) return LD_SINGULAR;
     R(lu_solve_stacked)(A, piv, ud);
-    for (int i = 0; i < LD_N; i++) {
-        real s = wk[i];
-        for (int j = 0; j < LD_N; j++) s += V[i * LD_N + j] * u[j];
-        qd[i] = s;
-    }
+    R(mv)(LD_PATTERN(V), V, u, wk, qd);
     return isfinite(R(max_abs)(LD_N, ud)) ? LD_OK : LD_SINGULAR;
+#endif
 }
 
 /* --- position level: Newton on the dependent coordinates -------------------------------------- */
@@ -229,19 +518,36 @@ static int R(newton)(R(ld_work_t) *work, real *q, real t, const int *dep_q, real
         for (int i = 0; i < LD_MH; i++) r += f[i] * f[i];
         *res = sqrt(r);
         if (!isfinite(*res)) return LD_NEWTON;
+#if LD_SPARSE
+        R(ld_factor_t) *F = &work->newton.F;
+        (void)A;
+        R(band_fill)(F, LD_PATTERN(Phi), LD_MH, Phi, NULL, dep_q);
+        for (int i = 0; i < LD_MH; i++) {
+            f[i] *= F->sc[i];
+            dist = fmax(dist, fabs(f[i]));
+        }
+#else
         for (int i = 0; i < LD_MH; i++) {
             const real sc = R(row_scale)(Phi + i * LD_N);
             for (int j = 0; j < LD_MH; j++) A[i * LD_MH + j] = sc * Phi[i * LD_N + dep_q[j]];
             f[i] *= sc;
             dist = fmax(dist, fabs(f[i]));
         }
+#endif
         /* converged when |f| and each row's residual over its size, the distance it measures in
          * q, are below tol: near a singular position the rows vanish together and |f| is small
          * long before q is (|f| 1e-13 left q 4e-12 off 0.04 rad from the flat N four-bar) */
         if ((dist <= tol && *res <= tol) || it == max_iter) break;
+#if LD_SPARSE
+        (void)piv;
+        if (R(band_lu)(F)) return LD_NEWTON;
+        R(band_solve)(F, f, 1, 1);
+        for (int s = 0; s < LD_MH; s++) q[dep_q[F->plan.order[s]]] -= f[s];
+#else
         if (R(lu)(LD_MH, A, piv)) return LD_NEWTON;
         R(lu_solve)(LD_MH, A, piv, f, 1);
         for (int j = 0; j < LD_MH; j++) q[dep_q[j]] -= f[j];
+#endif
         const real size = R(max_abs)(LD_MH, f);
         if (size <= 1e3 * tol && size > 0.9 * last) break;     /* steps at rounding stop shrinking */
         last = size;
@@ -274,7 +580,7 @@ static int R(evaluate)(const ld_rhs_t *c, R(ld_work_t) *work, real t, const real
     *shrink = 1.0;
     if (LD_M) {
         R(ld_velocity)(q, t, work->p, J, w, V, wk);
-        if (R(eliminate)(LD_M, J, w, c->ind_u, c->dep_u, X, &g, F)) return LD_SINGULAR;
+        if (R(eliminate)(LD_PATTERN(J), LD_M, J, w, c->ind_u, c->dep_u, X, &g, F)) return LD_SINGULAR;
         real lo = F->sc[0], hi = F->sc[0];
         for (int i = 1; i < LD_M; i++) { lo = fmin(lo, F->sc[i]); hi = fmax(hi, F->sc[i]); }
         *shrink = (double)(hi / lo);
@@ -293,7 +599,7 @@ static int R(evaluate)(const ld_rhs_t *c, R(ld_work_t) *work, real t, const real
         if (ld_inputs(c, work->law, (double)t, qs, us, taus)) return LD_SINGULAR;
         for (int j = 0; j < LD_K; j++) tau[j] = taus[j];
     }
-    if (R(accelerations)(work, q, u, t, tau, c->ind_u, c->dep_u, B, qd, ud)) return LD_SINGULAR;
+    if (R(accelerations)(work, q, u, t, tau, c->ind_u, c->dep_u, B, F, qd, ud)) return LD_SINGULAR;
     *growth = (double)g;
     for (int j = 0; j < LD_NQ; j++) dy[j] = qd[c->ind_q[j]];
     for (int j = 0; j < LD_P; j++) dy[LD_NQ + j] = ud[c->ind_u[j]];

@@ -58,7 +58,7 @@ static int newton_on(const double *p, double t, double *q, const int *ind_q, dou
     if (split(ind_q, LD_NQ, LDX(independent_coordinates), ind, dep)) return LD_INDEX;
     if (max_iter < 1) return LD_FAILED;
     if (LD_MH) {
-        ld_work_t *w = malloc(sizeof(ld_work_t));
+        ld_work_t *w = LD_ALLOC(sizeof(ld_work_t));     /* zeroed on the sparse path (codegen) */
         if (!w) return LD_MEMORY;
         w->p = parameters(p);
         code = newton(w, q, t, dep, tol, max_iter, &res, accept);

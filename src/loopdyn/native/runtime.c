@@ -10,7 +10,7 @@
  * the stack near n = 270); WITH_WORK(type, name, init, call) runs init, then call, with name
  * pointing at them (init hands the parameters p to the work arrays that call the groups). */
 #define WITH_WORK(type, name, init, call) do {                         \
-        type *name = malloc(sizeof(type));                             \
+        type *name = LD_ALLOC(sizeof(type));                           \
         if (!name) return LD_MEMORY;                                   \
         init;                                                          \
         const int code_ = (call);                                      \
@@ -71,8 +71,8 @@ static int forward_dynamics(ld_work_t *w, int N, const double *t, const double *
 {
     for (int s = 0; s < N; s++) {
         *bad = s;
-        if (accelerations(w, q + s * LD_N, u + s * LD_N, t[s], tau + s * LD_K, ind_u, dep_u, NULL, qd + s * LD_N,
-                          ud + s * LD_N))
+        if (accelerations(w, q + s * LD_N, u + s * LD_N, t[s], tau + s * LD_K, ind_u, dep_u, NULL, NULL,
+                          qd + s * LD_N, ud + s * LD_N))
             return LD_SINGULAR;
     }
     *bad = -1;
@@ -135,16 +135,12 @@ static int inverse_dynamics(ld_id_work_t *w, int N, const double *t, const doubl
         double growth = 0.0;
         *bad = s;
         ld_dynamics(qs, us, t[s], w->p, M, h, Q, J, bias, V, wk);
-        if (LD_M && eliminate(LD_M, J, NULL, ind_u, dep_u, X, &growth, &w->F)) return LD_SINGULAR;
+        if (LD_M && eliminate(LD_PATTERN(J), LD_M, J, NULL, ind_u, dep_u, X, &growth, &w->F)) return LD_SINGULAR;
         growth_out[s] = LD_M ? growth : 1.0;
         sign_out[s] = LD_M ? factor_sign(&w->F) : 1.0;
         if (!(growth < growth_limit)) return LD_CONDITION;
         spread(X, ind_u, dep_u, B, NULL);
-        for (int i = 0; i < LD_N; i++) {
-            double v = h[i];
-            for (int j = 0; j < LD_N; j++) v += M[i * LD_N + j] * uds[j];
-            r[i] = v;
-        }
+        mv(LD_PATTERN(M), M, uds, h, r);
         project(B, Q, LD_P, SZ(LD_K), r, A, tau + s * SZ(LD_K));
         /* 1-norm condition number of BᵀQ from its explicit inverse (p is small) */
         const double norm_a = norm1(LD_P, A);
@@ -234,7 +230,7 @@ static int inverse_kinematics(ld_ik_work_t *work, const ld_ik_args_t *a, int s0,
         a->res[s] = 0.0;
         if (LD_MH && newton(&work->chain, qs, t[s], dep, a->tol, 50, a->res + s, 100.0 * a->tol)) return LD_NEWTON;
         ld_velocity(qs, t[s], work->chain.p, J, w, V, wk);
-        if (LD_M && eliminate(LD_M, J, w, ind, dep, X, &growth, F)) return LD_SINGULAR;
+        if (LD_M && eliminate(LD_PATTERN(J), LD_M, J, w, ind, dep, X, &growth, F)) return LD_SINGULAR;
         a->growth[s] = LD_M ? growth : 1.0;
         a->sign[s] = LD_M ? factor_sign(F) : 1.0;
         if (!(growth < a->cond_limit)) return LD_CONDITION;
@@ -263,7 +259,7 @@ static int inverse_kinematics(ld_ik_work_t *work, const ld_ik_args_t *a, int s0,
 static int ik_segments(const void *args, int k0, int nk, int *bad)
 {
     const ld_ik_args_t *a = args;
-    ld_ik_work_t *w = malloc(sizeof(ld_ik_work_t));
+    ld_ik_work_t *w = LD_ALLOC(sizeof(ld_ik_work_t));
     if (!w) return LD_MEMORY;
     w->chain.p = a->p;
     for (int k = k0; k < k0 + nk; k++) {
@@ -391,7 +387,7 @@ static int computed_torque(struct ld_law_work *w, double t, const double *q, con
     double *restrict ud = w->ud, *restrict r = w->r, *restrict rhs = w->rhs;
     if (LD_K != LD_P) return LD_FAILED;
     ld_dynamics(q, u, t, w->p, w->M, w->h, w->Q, w->J, w->bias, w->V, w->wk);
-    if (LD_M && eliminate(LD_M, w->J, NULL, ind, dep, w->X, NULL, &w->F)) return LD_SINGULAR;
+    if (LD_M && eliminate(LD_PATTERN(J), LD_M, w->J, NULL, ind, dep, w->X, NULL, &w->F)) return LD_SINGULAR;
     spread(w->X, ind, dep, w->B, NULL);
     for (int j = 0; j < LD_P; j++) ud[ind[j]] = tau[j];
     for (int i = 0; i < LD_M; i++) {    /* Ĵ u̇_dep = -(J̇u + ẇ) - J_ind a */
@@ -401,11 +397,7 @@ static int computed_torque(struct ld_law_work *w, double t, const double *q, con
     }
     if (LD_M) factor_solve(&w->F, rhs);
     for (int i = 0; i < LD_M; i++) ud[dep[i]] = rhs[i];
-    for (int i = 0; i < LD_N; i++) {
-        double v = w->h[i];
-        for (int j = 0; j < LD_N; j++) v += w->M[i * LD_N + j] * ud[j];
-        r[i] = v;
-    }
+    mv(LD_PATTERN(M), w->M, ud, w->h, r);
     project(w->B, w->Q, LD_P, SZ(LD_K), r, w->A, tau);
     if (lu(LD_P, w->A, w->piv)) return LD_SINGULAR;
     lu_solve(LD_P, w->A, w->piv, tau, 1);
@@ -477,7 +469,7 @@ static double coordinate_growth(ld_rhs_t *c, ld_sim_work_t *w, double t)
     double g = INFINITY;
     if (!LD_MH) return 0.0;
     ld_position(c->q, t, w->d.p, w->f, w->Phi);
-    return eliminate(LD_MH, w->Phi, NULL, c->ind_q, c->dep_q, w->X, &g, &w->F) ? INFINITY : g;
+    return eliminate(LD_PATTERN(Phi), LD_MH, w->Phi, NULL, c->ind_q, c->dep_q, w->X, &g, &w->F) ? INFINITY : g;
 }
 
 typedef struct {
