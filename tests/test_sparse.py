@@ -1,0 +1,182 @@
+"""The sparse path of the compiled runtime (banded Ĵ, eq. (20) in null-space form, J and M read
+by their patterns) against the dense path compiled from the same source with the one line that
+chooses the path flipped (`#define LD_SPARSE`), on the N four-bar: u̇, q̇, τ, the growth proxy and
+the signs at random consistent states and near the flat singular position, a whole A02 run, the
+threads bit for bit, and the exported library under -Werror."""
+from __future__ import annotations
+
+import copy
+import ctypes
+import subprocess
+
+import numpy as np
+import pytest
+
+import loopdyn as ld
+from loopdyn.cache import cached_model
+from loopdyn.io.export_c import export_c
+from loopdyn.native.library import Library, build, compiler, native
+from loopdyn.solve.partition import choose_independent, complement
+from test_export_c import FAST, _c, _numpy_eq19_20
+from test_validation import FOUR_BAR, four_bar_b0, simulate_four_bar
+
+TOL = 1e-12             # relative to each vector's largest entry (the issue's figure)
+
+
+def with_path(model, sparse: bool):
+    """A copy of ``model`` whose library is built from its source on the sparse or the dense path."""
+    src = model.c_source
+    for flag in (0, 1):
+        src = src.replace(f"#define LD_SPARSE {flag}", f"#define LD_SPARSE {int(sparse)}")
+    twin = copy.copy(model)
+    twin._native = Library(model, build(src)).bind(model._p)
+    return twin
+
+
+@pytest.fixture(scope="module", params=[10, 40])
+def paths(request):
+    """The actuated N four-bar (its own library: the sparse path) and its dense twin."""
+    model = cached_model(ld.examples.n_four_bar(request.param, actuated=True))[0]
+    return model, native(model), native(with_path(model, False))
+
+
+def rel(got, want):
+    return np.abs(got - want).max() / np.abs(want).max()
+
+
+def states(model, ind, rng, count, spread=0.3):
+    """``count`` random consistent (q, u) near the reference assembly, the independent ``ind`` moved."""
+    q0 = ld.assemble(model)
+    qs, us = [], []
+    for _ in range(count):
+        guess = q0.copy()
+        guess[ind] += spread * rng.uniform(-1, 1, len(ind))
+        q = ld.assemble(model, guess, fixed=ind)
+        qs.append(q)
+        us.append(ld.velocities(model, q, rng.uniform(-2, 2, len(ind)), ind))
+    return np.array(qs), np.array(us)
+
+
+def test_the_path_is_chosen_by_size_and_sparsity():
+    """Large loop-structured models take the sparse path, the small ones keep the dense one."""
+    for mech, sparse in [(ld.examples.n_four_bar(10), True), (ld.examples.n_four_bar(5), False),
+                         (ld.examples.rss_ppap(), False), (ld.examples.five_bar(), False)]:
+        assert ("#define LD_SPARSE 1" in cached_model(mech)[0].c_source) == sparse, mech.name
+
+
+@pytest.mark.parametrize("which", ["chosen", "middle crank"])
+def test_forward_and_inverse_dynamics_equal_the_dense_path(paths, which):
+    """u̇ and q̇ of eq. (20), τ, the growth proxy, cond and the sign of eq. (19), 40 random states, for
+    the partition the library would choose and for the crank in the middle of the chain (another
+    band); measured u̇ 2.0e-14, τ 3.9e-16 (N = 40)."""
+    model, sparse, dense = paths
+    q0 = ld.assemble(model)
+    ind = choose_independent(model, q0) if which == "chosen" else [model.n // 4]
+    dep = complement(model.n, ind)
+    rng = np.random.default_rng(3)
+    q, u = states(model, ind, rng, 40)
+    t, tau = np.zeros(len(q)), rng.normal(size=(len(q), model.k))
+    code_s, qd_s, ud_s, _ = sparse.forward_dynamics(t, q, u, tau, ind, dep)
+    code_d, qd_d, ud_d, _ = dense.forward_dynamics(t, q, u, tau, ind, dep)
+    assert code_s == code_d == "ok"
+    assert rel(ud_s, ud_d) < TOL and rel(qd_s, qd_d) < TOL
+    # the forward dynamics satisfies the constraints' rates (an independent check): J u̇ + J̇u = 0
+    J, bias = model.dynamics(q[0], u[0])[3:5]
+    assert np.abs(J @ ud_s[0] + bias).max() < 1e-13 * (np.abs(J) @ np.abs(ud_s[0])).max()
+    out_s = sparse.inverse_dynamics(t, q, u, ud_d, ind, dep, 1e12)
+    out_d = dense.inverse_dynamics(t, q, u, ud_d, ind, dep, 1e12)
+    assert out_s[0] == out_d[0] == "ok"
+    assert rel(out_s[1], out_d[1]) < TOL and rel(out_s[1], tau) < 1e-10       # τ back from u̇
+    assert rel(out_s[4], out_d[4]) < TOL and rel(out_s[2], out_d[2]) < TOL   # growth, cond
+    assert np.array_equal(out_s[5], out_d[5])                                # sign of det Ĵ · det BᵀQ
+
+
+def test_near_the_flat_position(paths):
+    """States within 1e-3 … 1e-6 rad of the flat (singular) position, where Ĵ's rows shrink
+    together (the row scaling keeps them apart): both paths still agree (measured u̇ 2.7e-14
+    relative at most, τ equal)."""
+    model, sparse, dense = paths
+    q0 = ld.assemble(model)
+    ind = choose_independent(model, q0)
+    dep = complement(model.n, ind)
+    flat = np.zeros(model.n)                          # every crank along +x, every coupler too
+    for eps in (1e-3, 1e-4, 1e-5, 1e-6):
+        guess = flat.copy()
+        guess[:model.n // 2 + 1] = eps
+        q = ld.assemble(model, guess, fixed=[0])
+        ind = choose_independent(model, q)
+        dep = complement(model.n, ind)
+        u = ld.velocities(model, q, np.ones(len(ind)), ind)
+        fs = sparse.forward_dynamics([0.0], q, u, [0.3], ind, dep)
+        fd = dense.forward_dynamics([0.0], q, u, [0.3], ind, dep)
+        assert fs[0] == fd[0] == "ok"
+        assert abs(q[0] - eps) < 1e-15 and rel(fs[2], fd[2]) < TOL, eps
+        ids = sparse.inverse_dynamics([0.0], q, u, fd[2], ind, dep, 1e12)
+        idd = dense.inverse_dynamics([0.0], q, u, fd[2], ind, dep, 1e12)
+        assert rel(ids[1], idd[1]) < TOL and np.array_equal(ids[5], idd[5]), eps
+
+
+def test_threads_bit_for_bit(paths):
+    """Two threads give the one thread's numbers bit for bit on the sparse path too."""
+    model, sparse, _ = paths
+    ind = choose_independent(model, ld.assemble(model))
+    dep = complement(model.n, ind)
+    q, u = states(model, ind, np.random.default_rng(5), 12)
+    q, u = np.repeat(q, 50, axis=0), np.repeat(u, 50, axis=0)
+    t = np.zeros(len(q))
+    one = sparse.forward_dynamics(t, q, u, [0.1], ind, dep, threads=1)
+    two = sparse.forward_dynamics(t, q, u, [0.1], ind, dep, threads=2)
+    assert np.array_equal(one[2], two[2]) and np.array_equal(one[1], two[1])
+    one = sparse.inverse_dynamics(t, q, u, one[2], ind, dep, 1e12, threads=1)
+    two = sparse.inverse_dynamics(t, q, u, two[2], ind, dep, 1e12, threads=2)
+    assert all(np.array_equal(a, b) for a, b in zip(one[1:], two[1:]) if isinstance(a, np.ndarray))
+
+
+def test_a02_n40_through_the_flat_position_on_both_paths():
+    """The A02 run (N = 40, 2 s: through the flat position near t = 1.6 s) on the sparse path
+    against the published solution and against the dense path (measured: 1.7e-9 and 1e-11)."""
+    model = cached_model(ld.examples.n_four_bar(40))[0]
+    assert "#define LD_SPARSE 1" in model.c_source
+    runs = [simulate_four_bar(40, 2.0, model=m)[1:] for m in (model, with_path(model, False))]
+    for r, times in runs:
+        assert r.success and r.max_residual < 1e-12, r.message
+        err = np.abs(four_bar_b0(r)[1:] - np.array([FOUR_BAR[40][t] for t in times])).max()
+        assert err < 2e-8
+    (rs, _), (rd, _) = runs
+    assert np.abs(rs.q - rd.q).max() < 1e-9 and np.abs(rs.u - rd.u).max() < 1e-9
+
+
+def test_exported_sparse_library_builds_strict_and_matches(tmp_path):
+    """The exported C of a sparse model compiles under -Wall -Wextra -pedantic -Werror and gives
+    eq. (20) and eq. (19) as NumPy does from the Python groups (measured 3e-15)."""
+    model = cached_model(ld.examples.n_four_bar(10, actuated=True))[0]
+    assert "#define LD_SPARSE 1" in model.c_source
+    export_c(model, tmp_path)
+    name = model.name
+    lib_path = tmp_path / f"lib{name}.so"
+    run = subprocess.run([compiler(), *FAST, "-fPIC", "-shared", "-o", str(lib_path), str(tmp_path / f"{name}.c"),
+                          "-lm"], capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr[-3000:]
+    lib = ctypes.CDLL(str(lib_path))
+    ind = choose_independent(model, ld.assemble(model))
+    q, u = states(model, ind, np.random.default_rng(9), 3)
+    p = np.ascontiguousarray(model._p)
+    for qs, us in zip(q, u):
+        tau = np.array([0.4])
+        qd, ud = np.zeros(model.n), np.zeros(model.n)
+        ind_c = np.array(ind, dtype=np.int32)
+        assert lib[f"{name}_forward_dynamics"](_c(p), ctypes.c_double(0.0), _c(qs), _c(us), _c(tau),
+                                               _c(ind_c, ctypes.POINTER(ctypes.c_int)), _c(qd), _c(ud)) == 0
+        tau19, ud20 = _numpy_eq19_20(model, qs, us, ud, tau, ind)
+        assert rel(ud, ud20) < 1e-13
+        V, wk = model.velocity(qs)[2:]
+        assert rel(qd, V @ us + wk) < 1e-13
+        tau_c, cond = np.zeros(1), np.zeros(1)
+        assert lib[f"{name}_inverse_dynamics"](_c(p), ctypes.c_double(0.0), _c(qs), _c(us), _c(ud),
+                                               _c(ind_c, ctypes.POINTER(ctypes.c_int)), _c(tau_c), _c(cond)) == 0
+        assert rel(tau_c, tau) < 1e-12
+        q_off, res = qs.copy(), np.zeros(1)
+        q_off[complement(model.n, ind)] += 1e-4
+        assert lib[f"{name}_assemble"](None, ctypes.c_double(0.0), _c(q_off), _c(ind_c, ctypes.POINTER(ctypes.c_int)),
+                                       ctypes.c_double(1e-13), 30, _c(res)) == 0
+        assert np.abs(q_off - qs).max() < 1e-11
