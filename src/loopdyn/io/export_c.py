@@ -139,8 +139,8 @@ def header(model, prefix: str) -> str:
  *     independent).  Choose another set near a singular position of the default one.
  *   - Every function returns 0 ({up}_OK) or one of the codes below; after a failure the outputs
  *     (and q of Newton) hold no meaningful values, except cond and residual.
- *   - Re-entrant and thread-safe: each call allocates its work arrays on the heap (malloc) and
- *     frees them before returning; no global state.
+ *   - Re-entrant and thread-safe: each call allocates its work arrays on the heap (malloc, or
+ *     calloc for a model on the sparse path) and frees them before returning; no global state.
  *
  * Coordinates (index, name, unit):
 {_table(model.coordinate_names, model.coordinate_units, "coordinates")}

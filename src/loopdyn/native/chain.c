@@ -83,6 +83,7 @@ LD_MAYBE_UNUSED static real R(row_scale)(const real *row)
  * partition at its first use and checked at each (the partition is chosen at run time): any
  * partition works, a wide band only costs more (kl = ku = rows - 1 is the dense LU). */
 typedef struct {
+    const ld_pattern_t *pat;
     int made, rows, has_ind, kl, ku, ld;
     int ind[SZ(LD_N)], dep[SZ(LD_M)];
     int slot[LD_N];          /* coordinate c: its column of Ĵ (>= 0), or -1 - j for ind[j] */
@@ -92,9 +93,9 @@ typedef struct {
     double sign;             /* of the column permutation (det Ĵ in dep's order has sign * this) */
 } ld_plan_t;
 
-static int plan_fits(const ld_plan_t *P, int rows, const int *ind, const int *dep)
+static int plan_fits(const ld_plan_t *P, const ld_pattern_t *pat, int rows, const int *ind, const int *dep)
 {
-    if (!P->made || P->rows != rows || P->has_ind != (ind != NULL)) return 0;
+    if (!P->made || P->pat != pat || P->rows != rows || P->has_ind != (ind != NULL)) return 0;
     if (memcmp(P->dep, dep, sizeof(int) * rows)) return 0;
     return !ind || !memcmp(P->ind, ind, sizeof(int) * (LD_N - rows));
 }
@@ -103,7 +104,7 @@ static void plan_make(ld_plan_t *P, const ld_pattern_t *pat, int rows, const int
 {
     const int unset = LD_N, cols = LD_N - rows + 1;
     int next = 0, cycles = 0, seen[SZ(LD_M)];
-    P->rows = rows, P->has_ind = ind != NULL, P->kl = P->ku = 0;
+    P->pat = pat, P->rows = rows, P->has_ind = ind != NULL, P->kl = P->ku = 0;
     for (int c = 0; c < LD_N; c++) P->slot[c] = -1;                /* independent, ind not given */
     for (int j = 0; ind && j < LD_N - rows; j++) P->ind[j] = ind[j], P->slot[ind[j]] = -1 - j;
     for (int j = 0; j < rows; j++) P->dep[j] = dep[j], P->slot[dep[j]] = unset;
@@ -215,7 +216,7 @@ static void R(band_fill)(R(ld_factor_t) *f, const ld_pattern_t *pat, int rows, c
                          const int *dep)
 {
     ld_plan_t *P = &f->plan;
-    if (!plan_fits(P, rows, ind, dep)) plan_make(P, pat, rows, ind, dep);
+    if (!plan_fits(P, pat, rows, ind, dep)) plan_make(P, pat, rows, ind, dep);
     f->n = rows;
     memset(f->band, 0, sizeof(real) * rows * P->ld);
     for (int i = 0; i < rows; i++) {
