@@ -163,6 +163,8 @@ def test_a02_n40_through_the_flat_position_on_both_paths():
         assert err < 2e-8
     (rs, _), (rd, _) = runs
     assert np.abs(rs.q - rd.q).max() < 1e-9 and np.abs(rs.u - rd.u).max() < 1e-9
+    # the same steps, the long double repetition near the flat position included (measured 434, 8)
+    assert rs.nfev == rd.nfev and rs.nfev_extended == rd.nfev_extended > 0
 
 
 def test_exported_sparse_library_builds_strict_and_matches(tmp_path):

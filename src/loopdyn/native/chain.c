@@ -342,7 +342,8 @@ LD_MAYBE_UNUSED static void R(factor_solve)(const R(ld_factor_t) *F, real *b)
 }
 
 /* X = Ĵ⁻¹ [-A_ind | -w] for a rows x LD_N matrix A (J or ∂f/∂q) split by ind/dep: the
- * dependent rows of B and d in eq. (12).  X is rows x (nind + 1); w may be NULL; pat: A's pattern (the sparse path's, LD_PATTERN).
+ * dependent rows of B and d in eq. (12).  X is rows x (nind + 1); w may be NULL; pat: A's
+ * nonzeros (LD_PATTERN: read on the sparse path only).
  * *growth = max |X[:, :nind]|, which grows like 1/σ_min(Ĵ): the cheap conditioning proxy.
  * The factors of Ĵ are left in *f. */
 LD_KERNEL static int R(eliminate)(const ld_pattern_t *pat, int rows, const real *A, const real *w, const int *ind,

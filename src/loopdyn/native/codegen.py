@@ -16,6 +16,13 @@ two halves, ``-DLD_UNIT=1`` and ``-DLD_UNIT=2``, which :func:`loopdyn.native.lib
 compiles in parallel and links into the same library: unit 1 the double groups and everything in
 long double (``evaluate_x`` through a hidden wrapper), unit 2 the double chain and the runtime.
 Each function is compiled once, by the same compiler and flags, so both builds compute the same.
+
+Large models with sparse ``J`` and ``M`` (:func:`sparse_path`) take the sparse path of the runtime,
+``#define LD_SPARSE 1``: the structural nonzeros of ``J``, ``Φ_q``, ``M`` and ``V`` (the groups'
+stores, :func:`patterns`) are printed as static CSR patterns, the groups no longer clear their
+matrix outputs (the runtime zeroes its work arrays once, ``LD_ALLOC``, and every evaluation writes
+the same nonzeros), and ``chain.c`` factors ``Ĵ`` as a band and solves eq. (20) in null-space form.
+The define is the one line that chooses: the same source with it flipped builds the other path.
 """
 from __future__ import annotations
 
@@ -64,7 +71,8 @@ def c_function(name: str, g, args: dict) -> str:
             used |= _symbols(e)
     # a matrix is cleared through LD_CLEAR: on the sparse path (c_source) its zeros are written
     # once, when the work arrays are allocated, and each evaluation writes its nonzeros only
-    body = [f"    {'LD_CLEAR' if len(shape) == 2 else 'memset'}(o{k}, 0, {int(np.prod(shape, dtype=int))} * sizeof(real));"
+    clear = ["LD_CLEAR" if len(shape) == 2 else "memset" for shape in g.shapes]
+    body = [f"    {clear[k]}(o{k}, 0, {int(np.prod(shape, dtype=int))} * sizeof(real));"
             for k, shape in enumerate(g.shapes)] + repl[::-1] + stores
     lines = [f"LD_GROUP LD_LINK void R(ld_{name})({', '.join(params)})", "{"]
     lines += [f"    (void){arg};" for arg in args]
@@ -88,8 +96,10 @@ def patterns(g) -> dict:
 # the groups that write it (J and V come from the velocity and the dynamics groups alike).
 _PATTERNS = {"J": (("velocity", 0), ("dynamics", 3)), "Phi": (("position", 1),), "M": (("dynamics", 0),),
              "V": (("velocity", 2), ("dynamics", 5))}
-# The sparse path is chosen from this many coordinates on, where J and M are at most this dense
-# (measured on the N four-bar, per sample, sparse / dense: see benchmarks/README.md)
+# The sparse path is chosen from this many coordinates on, where J and M are at most this dense.
+# On the N four-bar it is faster from n = 7 on (N = 5, n = 11: RHS 1.04 against 1.47 µs, ID 0.90
+# against 0.93 µs; benchmarks/README.md), but the established models below 16 coordinates (the
+# 2RSS+PPaP, the Delta) keep the dense path and its numbers bit for bit.
 SPARSE_MIN_N = 16
 SPARSE_MAX_DENSITY = 0.3
 
@@ -126,7 +136,8 @@ def _sparsity(model, stored: dict | None) -> list:
              "#define LD_PATTERN(name) (&ld_pattern_##name)"]
     if nonzero:
         lines += [_pattern_text(name, rows[name], nonzero[name]) for name in _PATTERNS]
-        lines.append(f"#define LD_NNZ {max(len(nonzero['J']), len(nonzero['Phi']))}   /* J's or Φ's nonzeros, the more */")
+        nnz = max(len(nonzero["J"]), len(nonzero["Phi"]))
+        lines.append(f"#define LD_NNZ {nnz}   /* J's or Φ's nonzeros, the more */")
     lines += ["#else", "#define LD_CLEAR memset", "#define LD_ALLOC(size) malloc(size)",
               "#define LD_PATTERN(name) ((const ld_pattern_t *)0)", "#endif"]
     return lines
