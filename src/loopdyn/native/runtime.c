@@ -7,8 +7,9 @@
 #endif
 
 /* Each driver takes its work arrays from one heap allocation per call (the n x n ones overflowed
- * the stack near n = 270); WITH_WORK(type, name, init, call) runs init, then call, with name
- * pointing at them (init hands the parameters p to the work arrays that call the groups). */
+ * the stack near n = 270), zeroed on the sparse path (LD_ALLOC), whose groups write only their
+ * matrices' nonzeros; WITH_WORK(type, name, init, call) runs init, then call, with name pointing
+ * at them (init hands the parameters p to the work arrays that call the groups). */
 #define WITH_WORK(type, name, init, call) do {                         \
         type *name = LD_ALLOC(sizeof(type));                           \
         if (!name) return LD_MEMORY;                                   \
