@@ -1,8 +1,10 @@
 """The sparse path of the compiled runtime (banded Ĵ, eq. (20) in null-space form, J and M read
 by their patterns) against the dense path compiled from the same source with the one line that
 chooses the path flipped (`#define LD_SPARSE`), on the N four-bar: u̇, q̇, τ, the growth proxy and
-the signs at random consistent states and near the flat singular position, a whole A02 run, the
-threads bit for bit, and the exported library under -Werror."""
+the signs at random consistent states and near the flat singular position, inverse kinematics, a
+whole A02 run, computed torque, the threads bit for bit, and the exported library under -Werror;
+with independent references beside (J u̇ + J̇u = 0, τ back from u̇, the published A02 solution, the
+designed error dynamics, NumPy's eq. (19) and (20) from the Python groups)."""
 from __future__ import annotations
 
 import copy
@@ -13,10 +15,12 @@ import numpy as np
 import pytest
 
 import loopdyn as ld
+from loopdyn import control
 from loopdyn.cache import cached_model
 from loopdyn.io.export_c import export_c
 from loopdyn.native.library import Library, build, compiler, native
 from loopdyn.solve.partition import choose_independent, complement
+from test_control import designed_error
 from test_export_c import FAST, _c, _numpy_eq19_20
 from test_validation import FOUR_BAR, four_bar_b0, simulate_four_bar
 
@@ -133,6 +137,22 @@ def test_inverse_kinematics_equals_the_dense_path(paths):
     for a, b in zip(out_s[1:4], out_d[1:4]):
         assert rel(a, b) < TOL
     assert out_s[4].max() < 1e-12 and np.array_equal(out_s[7], out_d[7])
+
+
+def test_computed_torque_on_the_sparse_path():
+    """The computed-torque law in C (eq. (19) on the banded Ĵ at each evaluation) drives the
+    first crank of the N = 10 four-bar along its reference as ë + kd ė + kp e = 0 prescribes
+    (measured 2.0e-12), and as on the dense path (q 4e-16, τ 6e-13)."""
+    model = cached_model(ld.examples.n_four_bar(10, actuated=True))[0]
+    traj = ld.Trajectory.from_waypoints([0.0, 1.0], {"phi0": [np.pi / 2, np.pi / 2 - 0.6]})
+    law = control.computed_torque(model, traj, 100.0, 20.0)
+    runs = [ld.simulate(m, (0.0, 1.0), {"phi0": np.pi / 2 + 0.02}, None, tau=law, t_eval=np.linspace(0, 1, 101),
+                        backend="native") for m in (model, with_path(model, False))]
+    for r in runs:
+        assert r.status == "finished", r.message
+        e, ed = law.error(r.t, r.q, r.u)
+        assert np.abs(e - designed_error(r.t, e[0], ed[0], [100.0], [20.0])).max() < 2e-11
+    assert np.abs(runs[0].q - runs[1].q).max() < 1e-12 and np.abs(runs[0].tau - runs[1].tau).max() < 1e-11
 
 
 def test_threads_bit_for_bit(paths):
