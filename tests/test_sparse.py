@@ -2,7 +2,8 @@
 by their patterns) against the dense path compiled from the same source with the one line that
 chooses the path flipped (`#define LD_SPARSE`), on the N four-bar: u̇, q̇, τ, the growth proxy and
 the signs at random consistent states and near the flat singular position, inverse kinematics, a
-whole A02 run, computed torque, the threads bit for bit, and the exported library under -Werror;
+whole A02 run, computed torque, nonholonomic sleds, the threads bit for bit, and the exported
+library under -Werror;
 with independent references beside (J u̇ + J̇u = 0, τ back from u̇, the published A02 solution, the
 designed error dynamics, NumPy's eq. (19) and (20) from the Python groups)."""
 from __future__ import annotations
@@ -13,6 +14,7 @@ import subprocess
 
 import numpy as np
 import pytest
+import sympy as sp
 
 import loopdyn as ld
 from loopdyn import control
@@ -153,6 +155,37 @@ def test_computed_torque_on_the_sparse_path():
         e, ed = law.error(r.t, r.q, r.u)
         assert np.abs(e - designed_error(r.t, e[0], ed[0], [100.0], [20.0])).max() < 2e-11
     assert np.abs(runs[0].q - runs[1].q).max() < 1e-12 and np.abs(runs[0].tau - runs[1].tau).max() < 1e-11
+
+
+def sleds(count):
+    """``count`` free knife-edge sleds: 3 count coordinates, one nonholonomic constraint each (no
+    holonomic one), sparse J and diagonal M."""
+    m = ld.Mechanism("sleds")
+    for i in range(count):
+        x, y = m.coordinate(f"x{i}", "auxiliary", unit="m"), m.coordinate(f"y{i}", "auxiliary", unit="m")
+        th = m.coordinate(f"th{i}", "auxiliary", unit="rad")
+        m.frame(f"sled{i}", "N", ld.trans(x, y, 0) * ld.rot_z(th))
+        m.body(f"sled{i}", f"sled{i}", 2.0, inertia=sp.diag(0.2, 0.2, 0.3))
+        m.nonholonomic_constraint({f"x{i}": -sp.sin(th), f"y{i}": sp.cos(th)}, name=f"no side slip {i}")
+    return m
+
+
+def test_nonholonomic_constraints_on_the_sparse_path():
+    """Six knife-edge sleds (n = 18, m = 6, m_h = 0) on both paths follow their exact circles
+    (measured 2.5e-10 at rtol 1e-8, the same steps)."""
+    model = ld.compile(ld.derive(sleds(6)))
+    assert (model.n, model.m, model.m_h) == (18, 6, 0) and "#define LD_SPARSE 1" in model.c_source
+    v, w, th0 = np.linspace(0.5, 1.0, 6), np.linspace(1.0, 2.0, 6), np.linspace(0.1, 0.6, 6)
+    u0 = np.ravel(np.column_stack([v * np.cos(th0), v * np.sin(th0), w]))
+    q0 = np.ravel(np.column_stack([np.zeros(6), np.zeros(6), th0]))
+    t = np.linspace(0, 3, 31)
+    th = th0 + w * t[:, None]
+    exact = np.stack([v / w * (np.sin(th) - np.sin(th0)), -v / w * (np.cos(th) - np.cos(th0)), th], axis=2)
+    runs = [ld.simulate(m, (0, 3), q0, u0, t_eval=t) for m in (model, with_path(model, False))]
+    for r in runs:
+        assert r.success, r.message
+        assert np.abs(r.q - exact.reshape(len(t), -1)).max() < 3e-9
+    assert runs[0].nfev == runs[1].nfev and np.abs(runs[0].q - runs[1].q).max() < 1e-12
 
 
 def test_threads_bit_for_bit(paths):
