@@ -2,10 +2,10 @@
 by their patterns) against the dense path compiled from the same source with the one line that
 chooses the path flipped (`#define LD_SPARSE`), on the N four-bar: u̇, q̇, τ, the growth proxy and
 the signs at random consistent states and near the flat singular position, inverse kinematics, a
-whole A02 run, computed torque, nonholonomic sleds, the threads bit for bit, and the exported
-library under -Werror;
-with independent references beside (J u̇ + J̇u = 0, τ back from u̇, the published A02 solution, the
-designed error dynamics, NumPy's eq. (19) and (20) from the Python groups)."""
+whole A02 run, computed torque, the threads bit for bit and the exported library under -Werror;
+on nonholonomic sleds too.  Independent references beside: J u̇ + J̇u = 0, τ back from u̇, the
+published A02 solution, the designed error dynamics, exact circles, NumPy's eq. (19) and (20)
+from the Python groups."""
 from __future__ import annotations
 
 import copy
