@@ -16,6 +16,13 @@ two halves, ``-DLD_UNIT=1`` and ``-DLD_UNIT=2``, which :func:`loopdyn.native.lib
 compiles in parallel and links into the same library: unit 1 the double groups and everything in
 long double (``evaluate_x`` through a hidden wrapper), unit 2 the double chain and the runtime.
 Each function is compiled once, by the same compiler and flags, so both builds compute the same.
+
+Large models with sparse ``J`` and ``M`` (:func:`sparse_path`) take the sparse path of the runtime,
+``#define LD_SPARSE 1``: the structural nonzeros of ``J``, ``Φ_q``, ``M`` and ``V`` (the groups'
+stores, :func:`patterns`) are printed as static CSR patterns, the groups no longer clear their
+matrix outputs (the runtime zeroes its work arrays once, ``LD_ALLOC``, and every evaluation writes
+the same nonzeros), and ``chain.c`` factors ``Ĵ`` as a band and solves eq. (20) in null-space form.
+The define is the one line that chooses: the same source with it flipped builds the other path.
 """
 from __future__ import annotations
 
@@ -62,7 +69,10 @@ def c_function(name: str, g, args: dict) -> str:
         if sym in used:
             repl.append(f"    const real {sym} = {e};")
             used |= _symbols(e)
-    body = [f"    memset(o{k}, 0, {int(np.prod(shape, dtype=int))} * sizeof(real));"
+    # a matrix is cleared through LD_CLEAR: on the sparse path (c_source) its zeros are written
+    # once, when the work arrays are allocated, and each evaluation writes its nonzeros only
+    clear = ["LD_CLEAR" if len(shape) == 2 else "memset" for shape in g.shapes]
+    body = [f"    {clear[k]}(o{k}, 0, {int(np.prod(shape, dtype=int))} * sizeof(real));"
             for k, shape in enumerate(g.shapes)] + repl[::-1] + stores
     lines = [f"LD_GROUP LD_LINK void R(ld_{name})({', '.join(params)})", "{"]
     lines += [f"    (void){arg};" for arg in args]
@@ -70,6 +80,67 @@ def c_function(name: str, g, args: dict) -> str:
         lines += [f"    const real {s} = {'t' if arg == 't' else f'{arg}[{i}]'};"
                   for i, s in enumerate(syms) if str(s) in used]
     return "\n".join(lines + body + ["}", ""])
+
+
+def patterns(g) -> dict:
+    """The structurally nonzero entries of a group's matrix outputs: output index -> set of
+    (row, column), the stores :func:`c_function` prints (known at code generation)."""
+    out = {k: set() for k, shape in enumerate(g.shapes) if len(shape) == 2}
+    for k, idx in g.where:
+        if k in out:
+            out[k].add((int(idx[0]), int(idx[1])))
+    return out
+
+
+# The matrices the sparse path reads by pattern: name -> (group, output index), the union over
+# the groups that write it (J and V come from the velocity and the dynamics groups alike).
+_PATTERNS = {"J": (("velocity", 0), ("dynamics", 3)), "Phi": (("position", 1),), "M": (("dynamics", 0),),
+             "V": (("velocity", 2), ("dynamics", 5))}
+# The sparse path is chosen from this many coordinates on, where J and M are at most this dense.
+# On the N four-bar it is faster from n = 7 on (N = 5, n = 11: RHS 1.04 against 1.47 µs, ID 0.90
+# against 0.93 µs; benchmarks/README.md), but the established models below 16 coordinates (the
+# 2RSS+PPaP, the Delta) keep the dense path and its numbers bit for bit.
+SPARSE_MIN_N = 16
+SPARSE_MAX_DENSITY = 0.3
+
+
+def sparse_path(model, nonzero: dict) -> bool:
+    """Whether the model's source takes the sparse path: large enough, with sparse J and M
+    (``nonzero``: name -> set of (row, column), see :data:`_PATTERNS`)."""
+    n, m = model.n, model.m
+    return (n >= SPARSE_MIN_N and m > 0 and len(nonzero["J"]) <= SPARSE_MAX_DENSITY * m * n
+            and len(nonzero["M"]) <= SPARSE_MAX_DENSITY * n * n)
+
+
+def _pattern_text(name: str, rows: int, entries: set) -> str:
+    """A matrix's pattern as C: row pointers (rows + 1) and ascending columns, row by row (CSR)."""
+    ptr, col = [0], []
+    for i in range(rows):
+        col += sorted(j for r, j in entries if r == i)
+        ptr.append(len(col))
+    return (f"static const int ld_{name}_ptr[{rows + 1}] = {{{', '.join(map(str, ptr))}}};\n"
+            f"static const int ld_{name}_col[{max(len(col), 1)}] = {{{', '.join(map(str, col)) or '0'}}};\n"
+            f"static const ld_pattern_t ld_pattern_{name} = {{ld_{name}_ptr, ld_{name}_col}};")
+
+
+def _sparsity(model, stored: dict | None) -> list:
+    """The lines that choose the path (``#define LD_SPARSE 0`` or ``1``, the one line a test
+    flips to build the other) and the patterns the sparse path reads."""
+    nonzero = {name: set().union(*(stored[g][k] for g, k in where)) for name, where in _PATTERNS.items()} \
+        if stored else None
+    sparse = bool(nonzero) and sparse_path(model, nonzero)
+    rows = {"J": model.m, "Phi": model.m_h, "M": model.n, "V": model.n}
+    lines = ["typedef struct { const int *ptr, *col; } ld_pattern_t;   /* a matrix's nonzeros, CSR */",
+             f"#define LD_SPARSE {int(sparse)}", "#if LD_SPARSE",
+             "#define LD_CLEAR(o, zero, size) ((void)(o))", "#define LD_ALLOC(size) calloc(1, size)",
+             "#define LD_PATTERN(name) (&ld_pattern_##name)"]
+    if nonzero:
+        lines += [_pattern_text(name, rows[name], nonzero[name]) for name in _PATTERNS]
+        nnz = max(len(nonzero["J"]), len(nonzero["Phi"]))
+        lines.append(f"#define LD_NNZ {nnz}   /* J's or Φ's nonzeros, the more */")
+    lines += ["#else", "#define LD_CLEAR memset", "#define LD_ALLOC(size) malloc(size)",
+              "#define LD_PATTERN(name) ((const ld_pattern_t *)0)", "#endif"]
+    return lines
 
 
 def _symbols(text: str) -> set:
@@ -119,13 +190,14 @@ _SELDOM_END = """#pragma pop_macro("LD_KERNEL")
 #endif"""
 
 
-def c_source(model, functions: dict) -> str:
+def c_source(model, functions: dict, stored: dict | None = None) -> str:
     """The whole translation unit for ``model`` (a NumericModel under construction) from its
-    groups' C functions by name; ``-DLD_UNIT=1`` / ``2`` select its two halves (module docstring)."""
+    groups' C functions by name and their matrices' nonzeros (:func:`patterns` by group; None:
+    the dense path); ``-DLD_UNIT=1`` / ``2`` select its two halves (module docstring)."""
     head = ["/* generated by loopdyn for model " + model.name.replace("*/", "") + " */",
             "#include <tgmath.h>", "#include <float.h>", "#include <string.h>", _HELPERS,
             f"#define LD_N {model.n}", f"#define LD_M {model.m}", f"#define LD_MH {model.m_h}",
-            f"#define LD_K {model.k}", _text("runtime.h"), _UNITS]
+            f"#define LD_K {model.k}", *_sparsity(model, stored), _text("runtime.h"), _UNITS]
     chain, runtime_h = _text("chain.c"), _text("runtime.h")
     evaluate, inputs = _signature(chain, r"static int R\(evaluate\)"), _signature(runtime_h, r"static int ld_inputs")
     units = evaluate is not None and inputs is not None
