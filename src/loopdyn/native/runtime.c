@@ -470,11 +470,7 @@ static int rhs(ld_rhs_t *c, ld_sim_work_t *w, double t, const double *y, double 
  * (2RSS+PPaP: 2.61 -> 2.16 per evaluation; a backward difference of q̇ saves half as many). */
 static void second_rate(const ld_sim_work_t *w, double *qdd)
 {
-    for (int i = 0; i < LD_N; i++) {
-        double s = 0.0;
-        for (int j = 0; j < LD_N; j++) s += w->d.acc.V[i * LD_N + j] * w->d.eval.ud[j];
-        qdd[i] = s;
-    }
+    mv(LD_PATTERN(V), w->d.acc.V, w->d.eval.ud, NULL, qdd);
 }
 
 /* Growth of the coordinate partition (∂f/∂q split by ind_q/dep_q) at c->q. */
