@@ -180,13 +180,17 @@ def test_scalar_batched_and_extended_variants_agree(symbolic):
 
 
 # Calls the generated dynamics group in double and in long double (the copy the runtime uses
-# near singular positions), both static in the library, and writes the 7 outputs one after another.
+# near singular positions), both static in the library, and writes the 7 outputs one after another;
+# the outputs start zeroed, as the runtime's work arrays (on the sparse path the groups write only
+# their matrices' nonzeros).
 _PROBE = """
 void probe(const double *q, const double *u, double t, const double *p, double *out, double *out_x)
 {
     enum { S = 64 };
     double o[7][S];
     long double ox[7][S], qx[LD_N], ux[LD_N];
+    memset(o, 0, sizeof o);
+    memset(ox, 0, sizeof ox);
     const int size[7] = {LD_N * LD_N, LD_N, LD_N * LD_K, LD_M * LD_N, LD_M, LD_N * LD_N, LD_N};
     for (int i = 0; i < LD_N; i++) { qx[i] = q[i]; ux[i] = u[i]; }
     ld_dynamics(q, u, t, p, o[0], o[1], o[2], o[3], o[4], o[5], o[6]);

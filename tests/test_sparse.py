@@ -254,3 +254,29 @@ def test_exported_sparse_library_builds_strict_and_matches(tmp_path):
         assert lib[f"{name}_assemble"](None, ctypes.c_double(0.0), _c(q_off), _c(ind_c, ctypes.POINTER(ctypes.c_int)),
                                        ctypes.c_double(1e-13), 30, _c(res)) == 0
         assert np.abs(q_off - qs).max() < 1e-11
+
+
+def test_non_finite_inputs_and_a_singular_partition_are_refused_on_both_paths(paths):
+    """No "ok" with NaN inside: a NaN or inf in u, u̇ or τ is 'singular' on both paths (a bare max
+    never took a NaN), and so is a partition whose Ĵ is singular to rounding although the growth
+    proxy reads 1: the coupler angle ψ1 as the independent speed of the parallel N four-bar, whose
+    couplers stay level (its row-scaled pivots: min/max 0 against 1 for a crank)."""
+    model, sparse, dense = paths
+    ind = choose_independent(model, ld.assemble(model))
+    dep = complement(model.n, ind)
+    q, u = states(model, ind, np.random.default_rng(3), 1)
+    cases = {"u": (u.copy(), np.zeros_like(u), [[0.3]]), "u̇": (u, np.zeros_like(u), [[0.3]]), "τ": (u, np.zeros_like(u), [[np.nan]])}
+    cases["u"][0][0, dep[2]] = np.nan
+    cases["u̇"][1][0, dep[2]] = np.inf
+    for lib in (sparse, dense):
+        for what, (uu, ud, tau) in cases.items():
+            if what != "u̇":
+                assert lib.forward_dynamics([0.0], q, uu, tau, ind, dep)[0] == "singular", what
+            if what != "τ":
+                assert lib.inverse_dynamics([0.0], q, uu, ud, ind, dep, 1e12)[0] == "singular", what
+        psi = [model.coordinate_names.index("psi1")]
+        rest = complement(model.n, psi)
+        ud = lib.forward_dynamics([0.0], q, u, [[0.3]], ind, dep)[2]
+        assert lib.forward_dynamics([0.0], q, u, [[0.3]], psi, rest)[0] == "singular"
+        assert lib.inverse_dynamics([0.0], q, u, ud, psi, rest, 1e12)[0] == "singular"
+        assert lib.forward_dynamics([0.0], q, u, [[0.3]], ind, dep)[0] == "ok"      # the crank: well posed

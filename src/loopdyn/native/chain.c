@@ -58,11 +58,35 @@ __attribute__((noinline))
 static void R(lu_solve_stacked)(const real *a, const int *piv, real *b) { R(lu_solve)(LD_N, a, piv, b, 1); }
 #endif
 
+/* The larger of big and |v|, a NaN kept once seen (a bare `>` never takes one): the finiteness
+ * checks below see a NaN made anywhere upstream, not only an inf. */
+static inline real R(keep_max)(real big, real v)
+{
+    v = fabs(v);
+    return (v > big || v != v) ? v : big;
+}
+
 static real R(max_abs)(int n, const real *x)
 {
     real big = 0.0;
-    for (int i = 0; i < n; i++) big = fabs(x[i]) > big ? fabs(x[i]) : big;
+    for (int i = 0; i < n; i++) big = R(keep_max)(big, x[i]);
     return big;
+}
+
+/* Whether a factored Ĵ (its row-scaled U's diagonal |u_kk|, given as d[k * step] or, with inverse,
+ * as 1 / d[k * step]) is singular to rounding: min |u_kk| <= 64 ε max |u_kk|.  Row-scaled, a valid
+ * partition keeps the ratio near 1 even 1e-9 rad from the flat N four-bar; a partition that is
+ * singular there (a coupler angle of the parallel N four-bar) leaves a rounding-sized pivot that
+ * `big > 0` lets through, with the growth proxy still at 1. */
+static int R(degenerate)(int n, const real *d, int step, int inverse)
+{
+    real lo = INFINITY, hi = 0.0;
+    for (int k = 0; k < n; k++) {
+        const real v = inverse ? 1.0 / fabs(d[k * step]) : fabs(d[k * step]);
+        lo = v < lo ? v : lo;
+        hi = v > hi ? v : hi;
+    }
+    return n > 0 && !(lo > 64.0 * REAL_EPSILON * hi);
 }
 
 /* 1 / the largest entry of a row of LD_N: each row of a Jacobian is scaled to unit size before it
@@ -221,10 +245,8 @@ static void R(band_fill)(R(ld_factor_t) *f, const ld_pattern_t *pat, int rows, c
     memset(f->band, 0, sizeof(real) * rows * P->ld);
     for (int i = 0; i < rows; i++) {
         real big = 0.0;
-        for (int e = pat->ptr[i]; e < pat->ptr[i + 1]; e++) {     /* as max_abs(), NaN and all */
-            const real v = fabs(A[i * LD_N + pat->col[e]]);
-            big = v > big ? v : big;
-        }
+        for (int e = pat->ptr[i]; e < pat->ptr[i + 1]; e++)       /* as max_abs(), NaN and all */
+            big = R(keep_max)(big, A[i * LD_N + pat->col[e]]);
         const real sc = f->sc[i] = big > 0.0 ? 1.0 / big : 1.0;
         for (int e = pat->ptr[i]; e < pat->ptr[i + 1]; e++)
             if (P->to[e] >= 0) f->band[P->to[e]] = sc * A[i * LD_N + pat->col[e]];
@@ -314,13 +336,13 @@ static int R(eliminate_banded)(const ld_pattern_t *pat, int rows, const real *A,
             if (f->plan.to[e] < 0) Y[-1 - f->plan.to[e]] = -sc * A[i * LD_N + pat->col[e]];
         if (w) Y[i * cols + nind] = -sc * w[i];
     }
-    if (R(band_lu)(f)) return LD_SINGULAR;
+    if (R(band_lu)(f) || R(degenerate)(rows, f->dinv, 1, 1)) return LD_SINGULAR;
     R(band_solve)(f, Y, w ? cols : nind, cols);
     R(band_unpermute)(f, Y, cols, X);
     real big = 0.0, all = 0.0;
     for (int i = 0; i < rows; i++) {
-        for (int j = 0; j < nind; j++) big = fabs(X[i * cols + j]) > big ? fabs(X[i * cols + j]) : big;
-        all = fabs(X[i * cols + nind]) > all ? fabs(X[i * cols + nind]) : all;
+        for (int j = 0; j < nind; j++) big = R(keep_max)(big, X[i * cols + j]);
+        all = R(keep_max)(all, X[i * cols + nind]);
     }
     if (growth) *growth = big;
     return isfinite(big) && isfinite(all) ? LD_OK : LD_SINGULAR;
@@ -361,11 +383,11 @@ LD_KERNEL static int R(eliminate)(const ld_pattern_t *pat, int rows, const real 
         for (int j = 0; j < nind; j++) X[i * cols + j] = -sc * A[i * LD_N + ind[j]];
         X[i * cols + nind] = w ? -sc * w[i] : 0.0;
     }
-    if (R(lu)(rows, f->lu, f->piv)) return LD_SINGULAR;
+    if (R(lu)(rows, f->lu, f->piv) || R(degenerate)(rows, f->lu, rows + 1, 0)) return LD_SINGULAR;
     R(lu_solve)(rows, f->lu, f->piv, X, cols);
     if (growth) {
         real big = 0.0;
-        for (int i = 0; i < rows; i++) for (int j = 0; j < nind; j++) big = fabs(X[i * cols + j]) > big ? fabs(X[i * cols + j]) : big;
+        for (int i = 0; i < rows; i++) for (int j = 0; j < nind; j++) big = R(keep_max)(big, X[i * cols + j]);
         *growth = big;
     }
     return isfinite(R(max_abs)(rows * cols, X)) ? LD_OK : LD_SINGULAR;

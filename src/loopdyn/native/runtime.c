@@ -154,6 +154,7 @@ static int inverse_dynamics(ld_id_work_t *w, int N, const double *t, const doubl
         lu_solve(LD_P, A, piv, Ainv, LD_P);
         cond[s] = norm_a * norm1(LD_P, Ainv);
         if (!(cond[s] < cond_limit)) return LD_CONDITION;
+        if (!isfinite(max_abs(LD_K, tau + s * SZ(LD_K)))) return LD_SINGULAR;   /* a NaN or inf in u, u̇ */
     }
     *bad = -1;
     return LD_OK;

@@ -6,7 +6,8 @@
  * the source is generated, so this integrator and the reference path step alike) and the
  * drivers (runtime.c).  All matrices are row-major; index arrays name the independent ("ind")
  * and dependent ("dep") columns.  Every function returns 0 on success and a positive code
- * otherwise (see LD_* below).
+ * otherwise (see LD_* below).  On the sparse path (LD_SPARSE) a group writes only its matrices'
+ * nonzeros: whoever calls one passes outputs zeroed once and kept for that group alone.
  */
 #define LD_P (LD_N - LD_M)          /* independent speeds */
 #define LD_NQ (LD_N - LD_MH)        /* independent coordinates */
