@@ -85,13 +85,15 @@ class _Partitioned:
         self.dep_q = complement(model.n, ind_q)
         self.nfev = self.nfev_x = 0
         self.spread0 = None
-        self.accept(t, np.array(q, dtype=float), np.zeros(model.n), np.zeros(model.n))
+        self.accept(t, np.array(q, dtype=float), np.zeros(model.n))
 
-    def accept(self, t, q, qd, qdd):
+    def accept(self, t, q, qd, qdd=None):
         """Newton starts from here: trial stages of a step never move the reference, so a stage
         that strays onto another assembly branch cannot drag the solution along.  Its guess is the
-        second-order Taylor step of q with q̈ ≈ V u̇ (exact for the default speeds), as the runtime's."""
-        self.t_ref, self.q_ref, self.qd_ref, self.qdd_ref = t, q, qd, qdd
+        second-order Taylor step of q with q̈ ≈ V u̇ (exact for the default speeds), as the runtime's;
+        without ``qdd`` the first-order one."""
+        self.t_ref, self.q_ref, self.qd_ref = t, q, qd
+        self.qdd_ref = np.zeros_like(qd) if qdd is None else qdd
 
     def state(self, t, y):
         """Full ``q`` and ``u`` from the independent ones (Newton, then eq. 12)."""
