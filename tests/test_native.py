@@ -255,7 +255,8 @@ def _both_builds(symbolic, folder):
     split, single = ld.compile(symbolic), ld.compile(symbolic)
     assert split.c_source.rstrip().endswith(UNITS_END)
     path = build(split.c_source, folder / "split")
-    assert sorted(p.name for p in (folder / "split").iterdir()) == [path.name]
+    runtime = sorted(p.name for p in (folder / "split").iterdir() if p != path)     # and nothing half-made
+    assert len(runtime) == 1 and runtime[0].startswith("runtime_") and runtime[0].endswith(".o")
     lib = library.Library(split, path)
     with pytest.raises(AttributeError):         # what the units share is hidden in the library
         lib.lib.ld_evaluate_x_ext
@@ -287,3 +288,82 @@ def test_the_two_unit_build_computes_what_one_unit_does(rss, tmp_path):
     assert runs[0].success and runs[0].nfev_extended > 0        # the long double copy was used
     assert runs[0].nfev == runs[1].nfev and runs[0].nfev_extended == runs[1].nfev_extended
     assert np.array_equal(runs[0].q, runs[1].q) and np.array_equal(runs[0].u, runs[1].u)
+
+
+def _children() -> set:
+    """The process ids of this process's living children (Linux)."""
+    from pathlib import Path
+    out = set()
+    for task in Path("/proc/self/task").iterdir():
+        out |= {int(x) for x in (task / "children").read_text().split()}
+    return {pid for pid in out if Path(f"/proc/{pid}/stat").read_text().split()[2] != "Z"}
+
+
+def test_the_runtime_object_is_cached_per_dimensions_and_checked(rss, tmp_path, monkeypatch):
+    """Unit 2 compiles from the runtime text of the model's dimensions alone, cached: a second
+    model of the same dimensions (here the same model under another name) links the same object
+    without compiling it; a source whose runtime digest does not match compiles its own unit 2;
+    a damaged cached object is compiled again; a failing runtime build falls back to the
+    model's own unit 2.  Each library computes eq. (20) bit for bit as the first."""
+    from loopdyn.native import codegen, library
+    _, model = rss
+    ind, states = _random_states(model, 3)
+    q, u, tau = (np.array([s[k] for s in states]) for k in range(3))
+    dep, t = complement(model.n, ind), np.zeros(len(q))
+
+    def ud(source, folder):
+        path = build(source, folder)
+        out = library.Library(model, path).bind(model._p).forward_dynamics(t, q, u, tau, ind, dep)
+        assert out[0] == "ok"
+        return out[2]
+
+    first = ud(model.c_source, tmp_path)
+    [obj] = tmp_path.glob("runtime_*.o")
+    mtime = obj.stat().st_mtime_ns
+    renamed = model.c_source.replace("for model", "for the renamed model", 1)
+    assert codegen.runtime_of(renamed) == codegen.runtime_of(model.c_source) is not None
+    assert np.array_equal(ud(renamed, tmp_path), first) and obj.stat().st_mtime_ns == mtime
+    digest = codegen.runtime_of.__globals__["_digest"](codegen.runtime_of(model.c_source))
+    assert codegen.runtime_of(model.c_source.replace(digest, "0" * len(digest))) is None
+    assert np.array_equal(ud(model.c_source.replace(digest, "0" * len(digest)), tmp_path / "own"), first)
+    assert not list((tmp_path / "own").glob("runtime_*.o"))          # the model's own unit 2
+    obj.write_bytes(b"not an object")
+    assert np.array_equal(ud(renamed.replace("renamed", "third"), tmp_path), first)
+    assert obj.read_bytes().startswith(b"\x7fELF")
+
+    broken = lambda cc, text, folder: library._Unit(cc, None, 2, folder / "runtime_x.o", "#error broken\n")  # noqa: E731
+    monkeypatch.setattr(library, "_runtime", broken)
+    assert np.array_equal(ud(renamed.replace("renamed", "fourth"), tmp_path / "fallback"), first)
+    assert [p.name for p in (tmp_path / "fallback").iterdir() if not p.name.endswith(".so")] == []
+
+
+def test_the_runtime_compiles_while_deriving_and_stops_with_it(tmp_path, monkeypatch):
+    """``cached_model`` on an empty cache starts unit 2's compiler once the dimensions are known
+    (its object is there once the library is built, with no second compiler); a derivation
+    failing after that leaves no compiler running and no file behind."""
+    import importlib
+
+    from loopdyn.cache import cached_model
+    from loopdyn.native import library
+    monkeypatch.setenv("LOOPDYN_CACHE", str(tmp_path))
+    started = []
+    real = library.prepare
+    monkeypatch.setattr(library, "prepare", lambda *dims: started.append(dims) or real(*dims))
+    mech = ld.examples.slider_crank()
+    before = _children()
+
+    def fail(*args, **kwargs):
+        assert library._PENDING and _children() - before        # the compiler is at work
+        raise ld.ModelError("stop here")
+    monkeypatch.setattr(importlib.import_module("loopdyn.derive.model"), "kane", fail)
+    with pytest.raises(ld.ModelError, match="stop here"):
+        cached_model(mech, directory=tmp_path)
+    assert len(started) == 1 and not library._PENDING and not _children() - before
+    assert not [p for p in (tmp_path / "native").iterdir() if not p.name.startswith("runtime_")]
+    monkeypatch.undo()
+    monkeypatch.setenv("LOOPDYN_CACHE", str(tmp_path / "second"))
+    model, hit = cached_model(mech, directory=tmp_path / "second")
+    assert not hit and library._PENDING
+    lib = native(model)
+    assert not library._PENDING and lib is not None
+    assert len(list((tmp_path / "second" / "native").glob("runtime_*.o"))) == 1

@@ -81,7 +81,9 @@ def cached_model(mechanism, params=None, progress=None, directory=None):
     path = folder / f"{label}-{key(mechanism)}.pkl"
     model, hit = _read(path), True
     if model is None:
-        model, hit = compile_model(derive(mechanism, progress=progress)), False
+        from .native.library import prepared
+        with prepared() as dimensions:      # the C runtime compiles on another core meanwhile
+            model, hit = compile_model(derive(mechanism, progress=progress, dimensions=dimensions)), False
         _write(path, model)
     return (model.with_params(params) if params else model), hit
 

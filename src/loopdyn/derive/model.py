@@ -227,11 +227,13 @@ def _stick_figure(mech: Mechanism, kin: Kinematics):
     return points, segments
 
 
-def derive(mech: Mechanism, seed: int = 0, progress=None) -> "SymbolicModel":
+def derive(mech: Mechanism, seed: int = 0, progress=None, dimensions=None) -> "SymbolicModel":
     """Derive the symbolic model of ``mech``.
 
-    ``progress``: optional callable receiving one line per stage (for the CLI).  The model keeps a
-    frozen deep copy of ``mech`` as ``model.mechanism``; ``mech`` itself stays editable.
+    ``progress``: optional callable receiving one line per stage (for the CLI).  ``dimensions``:
+    optional callable receiving ``(n, m, m_h, k)`` as soon as the constraints are selected (the
+    native build starts its runtime's compiler then, :func:`loopdyn.native.library.prepare`).  The
+    model keeps a frozen deep copy of ``mech`` as ``model.mechanism``; ``mech`` itself stays editable.
     """
     say = progress or (lambda msg: None)
     if not isinstance(mech, Mechanism):
@@ -257,6 +259,8 @@ def derive(mech: Mechanism, seed: int = 0, progress=None) -> "SymbolicModel":
     report = ConstraintReport(eliminated, vanishing, [labels[i] for i in kept], [labels[i] for i in dropped])
     hol = [rows[i] for i in kept if i < len(rows)]
     nh = [nh_rows[i - len(rows)] for i in kept if i >= len(rows)]
+    if dimensions is not None:
+        dimensions(len(q), len(kept), len(hol), len(mech.actuators))
     timings["constraints"] = time.perf_counter() - t0
 
     say("kinematics: J, w and the bias (eq. 10)")

@@ -8,8 +8,11 @@ Arrays cross the boundary as pointers to C-contiguous float64 / int32 buffers.
 """
 from __future__ import annotations
 
+import atexit
+import contextlib
 import copy
 import ctypes
+import functools
 import hashlib
 import os
 import shutil
@@ -22,7 +25,7 @@ import numpy as np
 
 from ..cache import cache_dir
 from ..errors import LoopdynError
-from .codegen import UNITS_END
+from .codegen import UNITS_END, runtime_of, runtime_unit
 from .threads import thread_count
 
 # LD_THREADS: the batched drivers split their samples over threads (runtime.c; the exported C has none)
@@ -77,9 +80,11 @@ def build(source: str, folder: Path | None = None) -> Path:
     """Path of the shared library compiled from ``source``, compiling it unless cached.
 
     A source with units (:mod:`loopdyn.native.codegen`) compiles as its two halves, each its own
-    compiler process at once (the machine's cores), then one link; any other source as one unit."""
+    compiler process at once (the machine's cores), then one link; its unit 2, the runtime of
+    its dimensions, comes from the object cache when there (or from :func:`prepare`'s compiler
+    if one is at work on it).  Any other source compiles as one unit."""
     cc = compiler()
-    digest = hashlib.sha256("\n".join([cc, *FLAGS, source]).encode()).hexdigest()[:24]
+    digest = _digest(cc, FLAGS, source)
     folder = Path(folder) if folder is not None else cache_dir() / "native"
     lib = folder / f"ld_{digest}.so"
     if lib.exists():
@@ -90,26 +95,171 @@ def build(source: str, folder: Path | None = None) -> Path:
         src.write_text(source)
         global builds
         builds += 1
+        inputs = [src]
         if source.rstrip().endswith(UNITS_END):
-            compile_flags = [f for f in FLAGS if f != "-shared"]
-            objs = [Path(tmp) / f"unit{k}.o" for k in (1, 2)]
-            jobs = [subprocess.Popen([cc, *compile_flags, f"-DLD_UNIT={k}", "-c", "-o", str(o), str(src)],
-                                     stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-                    for k, o in zip((1, 2), objs)]
-            for job, stderr in [(job, job.communicate()[1]) for job in jobs]:    # both ended before a check
-                _check(cc, job.returncode, stderr)
-            inputs = objs
-        else:
-            inputs = [src]
-        run = subprocess.run([cc, *FLAGS, "-o", str(out), *map(str, inputs), "-lm"], capture_output=True, text=True)
-        _check(cc, run.returncode, run.stderr)
+            inputs = _units(cc, source, src, folder)
+        try:
+            _link(cc, inputs, out)
+        except BuildError:
+            if inputs[-1].parent == Path(tmp):
+                raise
+            inputs[-1].unlink(missing_ok=True)       # a damaged runtime object: compiled again
+            _link(cc, _units(cc, source, src, folder), out)
         out.replace(lib)                       # atomic: a concurrent process sees all or nothing
     return lib
+
+
+def _digest(cc, flags, text) -> str:
+    return hashlib.sha256("\n".join([cc, _compiler_id(cc), *flags, text]).encode()).hexdigest()[:24]
+
+
+@functools.lru_cache(maxsize=None)
+def _compiler_id(cc) -> str:
+    """The compiler's program as a file (path, size, time): an upgraded compiler builds anew."""
+    st = os.stat(os.path.realpath(cc))
+    return f"{os.path.realpath(cc)} {st.st_size} {st.st_mtime_ns}"
+
+
+COMPILE = [f for f in FLAGS if f != "-shared"]       # an object of a library
+
+
+def _units(cc, source, src, folder) -> list:
+    """The two objects of the source with units at ``src`` (unit 1 beside it, unit 2 in the object
+    cache of ``folder`` unless its text is not :func:`~loopdyn.native.codegen.runtime_of` it)."""
+    runtime = runtime_of(source)
+    own = lambda k: _Unit(cc, src, k, src.with_name(f"unit{k}.o"))     # noqa: E731
+    units = [own(1)]
+    try:
+        units.append((_runtime(cc, runtime, folder) if runtime is not None else None) or own(2))
+        objects = [u if isinstance(u, Path) else u.wait() for u in units]
+        if objects[1] is None and runtime is not None:     # the runtime's own build failed: the model's
+            units[1] = own(2)
+            objects[1] = units[1].wait()
+    finally:
+        for u in units:
+            if isinstance(u, _Unit):
+                u.cancel()                                 # only where an error came first
+    for unit, obj in zip(units, objects):
+        if obj is None:
+            _check(cc, 1, unit.stderr)
+    return objects
+
+
+def _link(cc, inputs, out):
+    run = subprocess.run([cc, *FLAGS, "-o", str(out), *map(str, inputs), "-lm"], capture_output=True, text=True)
+    _check(cc, run.returncode, run.stderr)
 
 
 def _check(cc, code, stderr):
     if code:
         raise BuildError(f"{cc} failed on the generated source:\n{stderr[-2000:]}")
+
+
+class _Unit:
+    """One compiler process making the object ``target`` of unit ``unit`` of the source ``src``,
+    into a file of its own renamed onto ``target`` once whole (concurrent processes never see
+    half an object); with ``text``, ``src`` is written first, in a folder of its own."""
+
+    def __init__(self, cc, src, unit, target, text=None):
+        self.target, self.stderr, self.folder = target, "", None
+        if text is not None:
+            self.folder = Path(tempfile.mkdtemp(prefix=".unit-", dir=target.parent))
+            src = self.folder / "model.c"              # the same name as a model's own unit 2
+            src.write_text(text)
+        self.obj = (self.folder or target.parent) / f".{target.name}.{os.getpid()}.tmp"
+        self.lock = threading.Lock()
+        self.job = subprocess.Popen([cc, *COMPILE, f"-DLD_UNIT={unit}", "-c", "-o", str(self.obj), str(src)],
+                                    stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+
+    def wait(self) -> Path | None:
+        """The object, or None if the compiler failed (its message in ``stderr``)."""
+        with self.lock:
+            if self.job is not None:
+                self.stderr = self.job.communicate()[1]
+                if not self.job.returncode:
+                    os.replace(self.obj, self.target)
+                self.job = None
+                self._clean()
+        return self.target if self.target.exists() else None
+
+    def cancel(self):
+        """Stop the compiler if still at work (an object it finished still goes to ``target``)."""
+        with self.lock:
+            if self.job is not None and self.job.poll() is None:
+                self.job.kill()
+        self.wait()
+
+    def _clean(self):
+        Path(self.obj).unlink(missing_ok=True)
+        if self.folder is not None:
+            shutil.rmtree(self.folder, ignore_errors=True)
+
+
+# The compilers at work on a runtime object (its cache path -> _Unit), started by prepare
+_PENDING: dict = {}
+_PENDING_LOCK = threading.Lock()
+
+
+def _runtime(cc, text, folder):
+    """The cached object of the runtime unit ``text`` under ``folder`` (a Path), the compiler at
+    work on it (a _Unit), or a new compiler started on it; None where the folder is not writable."""
+    target = folder / f"runtime_{_digest(cc, COMPILE, text)}.o"
+    with _PENDING_LOCK:
+        if target.exists():
+            return target
+        unit = _PENDING.pop(target, None)
+        if unit is None:
+            try:
+                unit = _Unit(cc, None, 2, target, text)
+            except OSError:
+                return None
+        return unit
+
+
+def prepare(n, m, m_h, k) -> "_Unit | None":
+    """Start compiling the runtime unit of a model of dimensions ``(n, m, m_h, k)`` in the
+    background, unless its object is cached, so that :func:`build` finds it done or under way
+    (the derivation and the code generation meanwhile run on another core).  Returns the compiler
+    at work (for :meth:`_Unit.cancel`), or None (nothing to do, no compiler, ``LOOPDYN_NATIVE=0``)."""
+    cc = compiler()
+    if os.environ.get("LOOPDYN_NATIVE", "1") == "0" or not cc:
+        return None
+    folder = cache_dir() / "native"
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError:
+        return None
+    unit = _runtime(cc, runtime_unit(n, m, m_h, k), folder)
+    if not isinstance(unit, _Unit):
+        return None
+    with _PENDING_LOCK:
+        _PENDING[unit.target] = unit
+    return unit
+
+
+@contextlib.contextmanager
+def prepared():
+    """A callable ``(n, m, m_h, k)`` starting :func:`prepare` (for ``derive(dimensions=...)``); an
+    error in the block stops the compilers it started."""
+    started = []
+    try:
+        yield lambda *dims: started.append(prepare(*dims))
+    except BaseException:
+        for unit in filter(None, started):
+            with _PENDING_LOCK:
+                _PENDING.pop(unit.target, None)
+            unit.cancel()
+        raise
+
+
+@atexit.register
+def _cancel_pending():
+    """No compiler outlives the process that started it."""
+    with _PENDING_LOCK:
+        units = list(_PENDING.values())
+        _PENDING.clear()
+    for unit in units:
+        unit.cancel()
 
 
 def _sz(x: int) -> int:
