@@ -17,14 +17,16 @@ import hashlib
 import os
 import shutil
 import subprocess
+import sys
 import tempfile
 import threading
+from importlib import resources
 from pathlib import Path
 
 import numpy as np
 
 from ..cache import cache_dir
-from ..errors import LoopdynError
+from ..errors import LoopdynError, SingularConfigurationError
 from .codegen import UNITS_END, runtime_of, runtime_unit
 from .threads import thread_count
 
@@ -262,6 +264,61 @@ def _cancel_pending():
         unit.cancel()
 
 
+# The one-evaluation entry from Python (call.c): one extension module for every model, built for
+# the running Python and NumPy and cached beside the libraries; None where it cannot be (no
+# Python headers, no compiler, LOOPDYN_NATIVE=0), and the ctypes path serves instead.
+_EXTENSION = []
+
+
+def extension():
+    """The ``_ldcall`` module of :mod:`loopdyn.native`'s ``call.c``, built or loaded on first call,
+    or None."""
+    if not _EXTENSION:
+        with _BUILDING:
+            if not _EXTENSION:
+                _EXTENSION.append(_load_extension())
+    return _EXTENSION[0]
+
+
+def _load_extension():
+    import importlib.util
+    import sysconfig
+    include = Path(sysconfig.get_paths()["include"])
+    cc = compiler()
+    if os.environ.get("LOOPDYN_NATIVE", "1") == "0" or not cc or not (include / "Python.h").exists():
+        return None
+    flags = ["-O2", "-fPIC", "-shared", f"-I{include}", f"-I{np.get_include()}"]
+    suffix = sysconfig.get_config_var("EXT_SUFFIX") or ".so"
+    text = resources.files(__package__).joinpath("call.c").read_text()
+    name = f"ldcall_{_digest(cc, [*flags, sys.version, np.__version__], text)}{suffix}"
+    try:
+        path = _built(cc, flags, text, name, cache_dir() / "native")
+    except OSError:
+        path = _built(cc, flags, text, name, Path(tempfile.mkdtemp(prefix="loopdyn-native-")))
+    if path is None:
+        return None
+    spec = importlib.util.spec_from_file_location("_ldcall", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def _built(cc, flags, text, name, folder):
+    """``folder / name`` compiled from the C ``text`` unless there, or None if the compiler fails."""
+    out = folder / name
+    if not out.exists():
+        folder.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryDirectory(dir=folder) as tmp:
+            src = Path(tmp) / "call.c"
+            src.write_text(text)
+            global builds
+            builds += 1
+            if subprocess.run([cc, *flags, "-o", str(Path(tmp) / name), str(src)], capture_output=True).returncode:
+                return None
+            (Path(tmp) / name).replace(out)
+    return out
+
+
 def _sz(x: int) -> int:
     return max(x, 1)
 
@@ -391,6 +448,26 @@ class Library:
                                             ptr(qd), ptr(ud), ptr(bad))
         return CODES[code], qd, ud, int(bad[0])
 
+    def single(self, ind_u, dep_u, cond_limit=1e6, growth_limit=None) -> "Single":
+        """The entry for one evaluation at a time from Python under the partition ``ind_u``,
+        ``dep_u`` (p and m indices of speeds): an object whose ``forward_dynamics(t, q, u, τ)``
+        gives ``(q̇, u̇)`` (n,) (eq. 20) and ``inverse_dynamics(t, q, u, u̇)`` gives ``τ`` (k,) (eq.
+        19; BᵀQ's condition limit ``cond_limit``, the partition's ``growth_limit``, default the
+        same), each bit for bit the batched call's for one sample and raising
+        :class:`~loopdyn.SingularConfigurationError` where that fails.  A C extension module
+        (``call.c``) with about a tenth of a microsecond's overhead where Python's headers are
+        installed, else the same calls through ctypes (:class:`Single`)."""
+        ind, dep = self._split(ind_u, dep_u)
+        growth_limit = float(cond_limit if growth_limit is None else growth_limit)
+        ext = extension()
+        if ext is None:
+            return Single(self, ind, dep, growth_limit, float(cond_limit))
+        fn = lambda name: ctypes.cast(getattr(self.lib, name), ctypes.c_void_p).value   # noqa: E731
+        self.lib.ld_work_size.restype = ctypes.c_size_t
+        return ext.Single(self, fn("ld_forward_dynamics_1"), fn("ld_inverse_dynamics_1") if self.k == self.p else 0,
+                          self.params, self.n, self.k, ind[:self.p].tolist(), dep[:self.m].tolist(), growth_limit,
+                          float(cond_limit), self.lib.ld_work_size(), _failed)
+
     def inverse_dynamics(self, t, q, u, ud, ind_u, dep_u, cond_limit, growth_limit=None, threads=None):
         """``(code, τ (N, k), cond (N,), first bad sample, growth (N,), sign (N,))`` over N samples
         (eq. 19): cond the 1-norm condition of BᵀQ (limit ``cond_limit``), growth the partition's
@@ -470,3 +547,34 @@ class Library:
                 ctx.act_dep[:self.m] = np.setdiff1d(np.arange(self.n), act).tolist()
             for name, g in (("kp", kp), ("kd", kd)):
                 getattr(ctx, name)[:self.k] = self._rows(name, g, (1, self.k))[0].tolist()
+
+
+def _failed(entry, code, t, q, cond):
+    """Raise the error of a failed evaluation of :meth:`Library.single` (runtime codes, :data:`CODES`)."""
+    what = {"forward_dynamics": "the partition's Ĵ or the reduced mass matrix BᵀMB (eq. 20)",
+            "inverse_dynamics": "the partition's Ĵ" if CODES[code] == "singular" else "BᵀQ or the partition's Ĵ (eq. 19)"}
+    raise SingularConfigurationError(what[entry], float("inf") if CODES[code] == "singular" else cond, q=q, t=t)
+
+
+class Single:
+    """:meth:`Library.single` through ctypes: the batched calls for one sample (where the extension
+    module cannot be built)."""
+
+    def __init__(self, lib, ind, dep, growth_limit, cond_limit):
+        self.lib, self.ind, self.dep, self.limits = lib, ind, dep, (growth_limit, cond_limit)
+
+    def forward_dynamics(self, t, q, u, tau):
+        code, qd, ud, _ = self.lib.forward_dynamics([t], q, u, tau, self.ind, self.dep, threads=1)
+        if code != "ok":
+            _failed("forward_dynamics", _NUMBERS[code], t, q, 0.0)
+        return qd[0], ud[0]
+
+    def inverse_dynamics(self, t, q, u, ud):
+        code, tau, cond = self.lib.inverse_dynamics([t], q, u, ud, self.ind, self.dep, self.limits[1], self.limits[0],
+                                                    threads=1)[:3]
+        if code != "ok":
+            _failed("inverse_dynamics", _NUMBERS[code], t, q, cond[0])
+        return tau[0]
+
+
+_NUMBERS = {v: k for k, v in CODES.items()}

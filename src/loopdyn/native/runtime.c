@@ -650,3 +650,31 @@ int ld_sizes(int *out)
     out[4] = (int)sizeof(ld_rhs_t); out[5] = (int)sizeof(ld_sim_t);
     return 0;
 }
+
+/* --- one state with the caller's work arrays (ld_work_size() bytes, kept between calls): the
+ * one-evaluation entry from Python (call.c), which spares the per-call allocation of the drivers */
+size_t ld_work_size(void)
+{
+    return sizeof(ld_work_t) > sizeof(ld_id_work_t) ? sizeof(ld_work_t) : sizeof(ld_id_work_t);
+}
+
+int ld_forward_dynamics_1(void *work, const double *p, double t, const double *q, const double *u, const double *tau,
+                          const int *ind_u, const int *dep_u, double *qd, double *ud)
+{
+    ld_work_t *w = work;
+    int bad;
+    w->p = p;
+    return forward_dynamics(w, 1, &t, q, u, tau, ind_u, dep_u, qd, ud, &bad);
+}
+
+/* tau: SZ(LD_K) values; cond: the 1-norm condition of BᵀQ */
+int ld_inverse_dynamics_1(void *work, const double *p, double t, const double *q, const double *u, const double *ud,
+                          const int *ind_u, const int *dep_u, double growth_limit, double cond_limit, double *tau,
+                          double *cond)
+{
+    ld_id_work_t *w = work;
+    double growth, sign;
+    int bad;
+    w->p = p;
+    return inverse_dynamics(w, 1, &t, q, u, ud, ind_u, dep_u, growth_limit, cond_limit, tau, cond, &growth, &sign, &bad);
+}
