@@ -142,11 +142,35 @@ def loopdyn_figures(mech, samples):
     args = (ptr(lib.params), 1, 1, ptr(t1a), ptr(q), ptr(u), ptr(tau0), ptr(I), ptr(D), ptr(qd), ptr(ud), ptr(bad))
     f = lib.lib.ld_forward_dynamics
     buffers = (q, u, tau0, I, D, qd, ud, bad, t1a)   # alive as long as the call: args holds bare addresses
-    fig["call"] = lambda _keep=buffers: f(*args)   # one state, called from Python (ctypes)
-    fig["rhs_call_us"] = median_time(fig["call"], 5, 2000) * 1e6
+    fig["rhs_ctypes_us"] = median_time(lambda _keep=buffers: f(*args), 5, 2000) * 1e6   # one state through ctypes
+    fig.update(single_call_figures(model, lib, q, u, ind, dep, tau0[:model.k]))
     fig["rhs_error"] = float(np.abs(lib.forward_dynamics(T[:1], Q[:1], U[:1], tau0[:model.k], ind, dep)[2][0]
                                     - ld.forward_dynamics(model, q, u, tau0[:model.k])).max())
     return model, fig
+
+
+def single_call_figures(model, lib, q, u, ind, dep, tau, N=10_000):
+    """One evaluation called from Python (``Library.single``, the C extension module) against the
+    same evaluation per state of a batched call of ``N`` states on one thread: the call's overhead
+    [µs] is the difference.  ``call``: the single RHS call, for the comparisons below."""
+    single = lib.single(ind, dep)
+    T, Q, U = np.zeros(N), np.tile(q, (N, 1)), np.tile(u, (N, 1))
+    qd, ud = single.forward_dynamics(0.0, q, u, tau)
+    fd, inv = single.forward_dynamics, single.inverse_dynamics
+    fig = {"call": lambda: fd(0.0, q, u, tau), "call_kind": type(single).__module__}
+
+    def calls(f, ud_or_tau):
+        for _ in range(N):
+            f(0.0, q, u, ud_or_tau)
+    batch, call = interleaved([lambda: lib.forward_dynamics(T, Q, U, tau, ind, dep, threads=1),
+                               lambda: calls(fd, tau)], 5)
+    fig.update(rhs_batch1_us=batch / N * 1e6, rhs_call_us=call / N * 1e6, rhs_overhead_us=(call - batch) / N * 1e6)
+    if model.k == model.n - model.m:
+        UD = np.tile(ud, (N, 1))
+        batch, call = interleaved([lambda: lib.inverse_dynamics(T, Q, U, UD, ind, dep, 1e6, threads=1),
+                                   lambda: calls(inv, ud)], 5)
+        fig.update(id_batch1_us=batch / N * 1e6, id_call_us=call / N * 1e6, id_overhead_us=(call - batch) / N * 1e6)
+    return fig
 
 
 def simulate_loopdyn(model, q, u, tau=None):
@@ -451,7 +475,12 @@ def table(results, rows):
                      f"{fig['sim_nfev']:6d} {fig['sim_residual']:8.1e} "
                      f"{fig.get('id_us', float('nan')):7.2f} {'':>8s}")
         lines.append(f"{'':12s} {'  (call from Py)':16s} {'+ C build':>14s} {fig['c_build_s']:6.2f} s {'':>6s} "
-                     f"{fig['rhs_call_us']:8.2f}")
+                     f"{fig['rhs_call_us']:8.2f}   (ctypes {fig['rhs_ctypes_us']:.2f} µs)")
+        idc = (f"; ID {fig['id_call_us']:.2f} - {fig['id_batch1_us']:.2f} = {fig['id_overhead_us']:.2f} µs"
+               if "id_call_us" in fig else "")
+        lines.append(f"{'':12s} {'  call overhead':16s} one state per call from Python ({fig['call_kind']}) minus per "
+                     f"state of 10,000 on one thread: RHS {fig['rhs_call_us']:.2f} - {fig['rhs_batch1_us']:.2f} = "
+                     f"{fig['rhs_overhead_us']:.2f} µs{idc}")
         lines.append(f"{'':12s} {'  cold path':16s} derive {fig['derive_s']:.2f} s + compile {fig['compile_s']:.2f} s "
                      f"+ C build {fig['c_build_s']:.2f} s = {fig['cold_s']:.2f} s (empty cache)")
         for key, sfig in fig.items():
