@@ -126,8 +126,9 @@ COMPILE = [f for f in FLAGS if f != "-shared"]       # an object of a library
 
 
 def _units(cc, source, src, folder) -> list:
-    """The two objects of the source with units at ``src`` (unit 1 beside it, unit 2 in the object
-    cache of ``folder`` unless its text is not :func:`~loopdyn.native.codegen.runtime_of` it)."""
+    """The two objects of the source with units at ``src``: unit 1 compiled beside it, unit 2 from
+    the object cache of ``folder`` (the runtime text of the dimensions,
+    :func:`~loopdyn.native.codegen.runtime_of`), else, or if that fails to build, from ``src``."""
     runtime = runtime_of(source)
     own = lambda k: _Unit(cc, src, k, src.with_name(f"unit{k}.o"))     # noqa: E731
     units = [own(1)]
@@ -169,7 +170,7 @@ class _Unit:
             src = self.folder / "model.c"              # the same name as a model's own unit 2
             src.write_text(text)
         self.obj = (self.folder or target.parent) / f".{target.name}.{os.getpid()}.tmp"
-        self.lock = threading.Lock()
+        self.lock, self.pid = threading.Lock(), os.getpid()
         self.job = subprocess.Popen([cc, *COMPILE, f"-DLD_UNIT={unit}", "-c", "-o", str(self.obj), str(src)],
                                     stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
 
@@ -261,7 +262,8 @@ def _cancel_pending():
         units = list(_PENDING.values())
         _PENDING.clear()
     for unit in units:
-        unit.cancel()
+        if unit.pid == os.getpid():            # not a forked child's copy of its parent's list
+            unit.cancel()
 
 
 # The one-evaluation entry from Python (call.c): one extension module for every model, built for
@@ -455,7 +457,7 @@ class Library:
         19; BᵀQ's condition limit ``cond_limit``, the partition's ``growth_limit``, default the
         same), each bit for bit the batched call's for one sample and raising
         :class:`~loopdyn.SingularConfigurationError` where that fails.  A C extension module
-        (``call.c``) with about a tenth of a microsecond's overhead where Python's headers are
+        (``call.c``, 0.2-0.4 µs over the evaluation on the 2RSS+PPaP) where Python's headers are
         installed, else the same calls through ctypes (:class:`Single`)."""
         ind, dep = self._split(ind_u, dep_u)
         growth_limit = float(cond_limit if growth_limit is None else growth_limit)
