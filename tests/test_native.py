@@ -367,3 +367,21 @@ def test_the_runtime_compiles_while_deriving_and_stops_with_it(tmp_path, monkeyp
     lib = native(model)
     assert not library._PENDING and lib is not None
     assert len(list((tmp_path / "second" / "native").glob("runtime_*.o"))) == 1
+
+
+def test_another_compiler_or_runtime_never_reuses_an_object(rss, tmp_path, monkeypatch):
+    """The cached runtime object is keyed by the compiler's program (path, size, time) and by the
+    runtime's text: another of either builds its own object and library."""
+    from loopdyn.native import codegen, library
+    _, model = rss
+    first = build(model.c_source, tmp_path)
+    monkeypatch.setattr(library, "_compiler_id", lambda cc: "an upgraded compiler")
+    second = build(model.c_source, tmp_path)
+    assert second != first and len(list(tmp_path.glob("runtime_*.o"))) == 2
+    monkeypatch.undo()
+    runtime = codegen.runtime_of(model.c_source)
+    assert library._runtime(library.compiler(), runtime, tmp_path) in set(tmp_path.glob("runtime_*.o"))
+    other = library._runtime(library.compiler(), runtime.replace("LD_NEWTON_AIM 1e-3", "LD_NEWTON_AIM 1e-4"), tmp_path)
+    assert isinstance(other, library._Unit)           # an edited runtime: compiled, not the cached object
+    other.cancel()
+    assert len(list(tmp_path.glob("runtime_*.o"))) <= 3 and not list(tmp_path.glob(".unit-*"))
