@@ -87,10 +87,11 @@ _GROUPS = {"position": ("qtp", 2), "velocity": ("qtp", 4), "bias": ("qutp", 1), 
 
 
 def _stub(name: str) -> str:
-    """A group's declaration with an empty body, the only form of it unit 2 needs (its own are
-    prototypes, its long double copies are never called there)."""
-    args, outputs = _GROUPS[name]
-    return f"{_declaration(name, args, outputs)}\n{{\n}}\n"
+    """A group's stand-in in unit 2: unit 2 sees prototypes of the double groups (unit 1 defines
+    them) and never calls the long double copies, whose bodies it builds as dead code; were it to
+    call one, its NaN would reach every result instead of a plausible number.  (A bare prototype
+    would do as well, but GCC then allocates the live functions' registers otherwise.)"""
+    return f"{_declaration(name, *_GROUPS[name])}\n{{\n    o0[0] = NAN;\n}}\n"
 
 
 def _symbols(text: str) -> set:
@@ -155,7 +156,8 @@ def c_source(model, functions: dict) -> str:
 
 def runtime_unit(n: int, m: int, m_h: int, k: int) -> str:
     """The text unit 2 of every model of these dimensions compiles (``-DLD_UNIT=2``): the source
-    of :func:`c_source` with the groups' bodies left out, which unit 2 does not compile."""
+    of :func:`c_source` with the groups' bodies left out, which unit 2 never calls (:func:`_stub`;
+    the 2RSS+PPaP's unit 2 is the same machine code, instruction for instruction, either way)."""
     return _source("the runtime", (n, m, m_h, k), {g: _stub(g) for g in _GROUPS})
 
 
