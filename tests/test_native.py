@@ -385,3 +385,37 @@ def test_another_compiler_or_runtime_never_reuses_an_object(rss, tmp_path, monke
     assert isinstance(other, library._Unit)           # an edited runtime: compiled, not the cached object
     other.cancel()
     assert len(list(tmp_path.glob("runtime_*.o"))) <= 3 and not list(tmp_path.glob(".unit-*"))
+
+
+def _live_code(obj) -> list:
+    """The machine code of an object's functions but the long double groups (dead code in unit 2),
+    function by function, without addresses."""
+    import re
+    import shutil
+    objdump = shutil.which("objdump")
+    assert objdump, "objdump (binutils, installed with the compiler) is needed to read the objects"
+    out, name = [], None
+    for line in subprocess.run([objdump, "-d", "--no-show-raw-insn", str(obj)], capture_output=True, text=True,
+                               check=True).stdout.splitlines():
+        head = re.match(r"^[0-9a-f]+ <(.*)>:$", line)
+        if head:
+            name = head.group(1)
+        elif name and "\t" in line and not re.fullmatch(r"ld_\w+_x", name):
+            code = re.sub(r"[0-9a-f]+ <[^>]*>", "X", line.split("\t", 1)[1])
+            out.append((name, re.sub(r"0x[0-9a-f]+\(%rip\)", "R", code)))
+    return sorted(out, key=lambda x: x[0])             # stable: each function's order kept
+
+
+def test_the_runtime_unit_is_the_models_own_unit_2(rss, tmp_path):
+    """Unit 2 compiled from the runtime text of the dimensions is, instruction for instruction,
+    unit 2 compiled from the 2RSS+PPaP's own source (its stand-ins of the groups never called,
+    the rest the same code), so the cached object changes no result."""
+    from loopdyn.native import codegen, library
+    _, model = rss
+    objects = []
+    for name, text in (("own", model.c_source), ("runtime", codegen.runtime_of(model.c_source))):
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "model.c").write_text(text)
+        objects.append(library._Unit(library.compiler(), tmp_path / name / "model.c", 2, tmp_path / name / "u2.o"))
+    own, runtime = (_live_code(u.wait()) for u in objects)
+    assert len(own) > 1000 and own == runtime
