@@ -348,25 +348,27 @@ def test_the_runtime_compiles_while_deriving_and_stops_with_it(tmp_path, monkeyp
     monkeypatch.setenv("LOOPDYN_CACHE", str(tmp_path))
     started = []
     real = library.prepare
-    monkeypatch.setattr(library, "prepare", lambda *dims: started.append(dims) or real(*dims))
+    monkeypatch.setattr(library, "prepare", lambda *dims: started.append(real(*dims)) or started[-1])
     mech = ld.examples.slider_crank()
     before = _children()
 
     def fail(*args, **kwargs):
-        assert library._PENDING and _children() - before        # the compiler is at work
+        assert started[0].target in library._PENDING and _children() - before        # the compiler is at work
         raise ld.ModelError("stop here")
     monkeypatch.setattr(importlib.import_module("loopdyn.derive.model"), "kane", fail)
     with pytest.raises(ld.ModelError, match="stop here"):
         cached_model(mech, directory=tmp_path)
-    assert len(started) == 1 and not library._PENDING and not _children() - before
+    assert len(started) == 1 and started[0].target not in library._PENDING and not _children() - before
     assert not [p for p in (tmp_path / "native").iterdir() if not p.name.startswith("runtime_")]
     monkeypatch.undo()
+    started.clear()
+    monkeypatch.setattr(library, "prepare", lambda *dims: started.append(real(*dims)) or started[-1])
     monkeypatch.setenv("LOOPDYN_CACHE", str(tmp_path / "second"))
     model, hit = cached_model(mech, directory=tmp_path / "second")
-    assert not hit and library._PENDING
+    assert not hit and started[0].target in library._PENDING
     lib = native(model)
-    assert not library._PENDING and lib is not None
-    assert len(list((tmp_path / "second" / "native").glob("runtime_*.o"))) == 1
+    assert started[0].target not in library._PENDING and lib is not None
+    assert list((tmp_path / "second" / "native").glob("runtime_*.o")) == [started[0].target]
 
 
 def test_another_compiler_or_runtime_never_reuses_an_object(rss, tmp_path, monkeypatch):
