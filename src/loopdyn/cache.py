@@ -70,7 +70,9 @@ def source_digest(root: Path) -> str:
 
 def cached_model(mechanism, params=None, progress=None, directory=None):
     """``compile(derive(mechanism))``, read from the cache when it holds it, with the ``params``
-    overrides applied by :meth:`~loopdyn.NumericModel.with_params`.
+    overrides applied by :meth:`~loopdyn.NumericModel.with_params`.  On a miss the C runtime of
+    the model's dimensions starts compiling as soon as the derivation knows them
+    (:func:`loopdyn.native.library.prepare`), for the native library built next.
 
     Returns ``(model, hit)``; ``hit`` is True when the cache answered.
     """

@@ -2,9 +2,12 @@
 
 The library is built with the system C compiler (``$CC``, default ``cc``) at first use and
 kept under the model cache (``$LOOPDYN_CACHE/native``) keyed by a hash of its source, so a
-second process loads it in milliseconds.  Where there is no compiler, or
-``LOOPDYN_NATIVE=0``, :func:`native` returns None and every algorithm runs its NumPy path.
-Arrays cross the boundary as pointers to C-contiguous float64 / int32 buffers.
+second process loads it in milliseconds.  Its runtime half is an object of the dimensions alone,
+cached there too and started by :func:`prepare` while the model is still being derived.  Where
+there is no compiler, or ``LOOPDYN_NATIVE=0``, :func:`native` returns None and every algorithm
+runs its NumPy path.  Arrays cross the boundary as pointers to C-contiguous float64 / int32
+buffers (ctypes), or, for one evaluation at a time, through the extension module of
+:meth:`Library.single`.
 """
 from __future__ import annotations
 
