@@ -231,11 +231,11 @@ def prepare(n, m, m_h, k) -> "_Unit | None":
     if os.environ.get("LOOPDYN_NATIVE", "1") == "0" or not cc:
         return None
     folder = cache_dir() / "native"
-    try:
+    try:                       # a head start only: whatever stops it leaves the build to build()
         folder.mkdir(parents=True, exist_ok=True)
-    except OSError:
+        unit = _runtime(cc, runtime_unit(n, m, m_h, k), folder)
+    except (OSError, subprocess.SubprocessError):
         return None
-    unit = _runtime(cc, runtime_unit(n, m, m_h, k), folder)
     if not isinstance(unit, _Unit):
         return None
     with _PENDING_LOCK:
