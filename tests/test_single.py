@@ -33,23 +33,29 @@ def _batched(lib, ind, states):
     dep = complement(lib.n, ind)
     code, qd, ud, _ = lib.forward_dynamics(t, q, u, tau, ind, dep, threads=1)
     assert code == "ok"
+    if lib.k != lib.p:
+        return t, qd, ud, None
     code, tau_back = lib.inverse_dynamics(t, q, u, ud, ind, dep, 1e6, threads=1)[:2]
     assert code == "ok"
     return t, qd, ud, tau_back
 
 
-@pytest.mark.parametrize("example", ["rss_ppap", "five_bar"])
+@pytest.mark.parametrize("example", ["rss_ppap", "five_bar", "n_four_bar", "stewart_gough"])
 def test_single_calls_equal_the_batched_calls_bit_for_bit(rss, example):
     """``forward_dynamics`` and ``inverse_dynamics`` of the extension module give, state by state,
-    exactly the batched call's numbers (the same C functions), which eq. (20) and its inverse
-    check: u̇ against the NumPy path to 1e-12, τ back from u̇ to 1e-9."""
+    exactly the batched call's numbers (the same C functions; the N = 10 four-bar and the
+    Stewart-Gough platform on the sparse path, whose work arrays are zeroed once), which eq. (20)
+    and its inverse check: u̇ against the NumPy path to 1e-12, τ back from u̇ to 1e-9."""
     if example == "rss_ppap":
         model, ind, states = rss
     else:
-        model = ld.compile(ld.derive(ld.examples.five_bar()))
+        mech = ld.examples.n_four_bar(10) if example == "n_four_bar" else getattr(ld.examples, example)()
+        model = ld.compile(ld.derive(mech))
         q = ld.assemble(model)
         ind = choose_independent(model, q)
-        states = [(q, partition(model, q, ind).B @ np.array([0.3, -0.7]), np.array([0.2, -0.1]))]
+        rng = np.random.default_rng(2)
+        states = [(q, partition(model, q, ind).B @ rng.normal(size=len(ind)), rng.normal(size=model.k))
+                  for _ in range(3)]
     lib = native(model)
     single = lib.single(ind, complement(model.n, ind))
     assert type(single).__module__ == "_ldcall"                 # the extension, not the ctypes path
@@ -57,10 +63,12 @@ def test_single_calls_equal_the_batched_calls_bit_for_bit(rss, example):
     for s, (q, u, tau) in enumerate(states):
         one_qd, one_ud = single.forward_dynamics(t[s], q, u, tau)
         assert np.array_equal(one_qd, qd[s]) and np.array_equal(one_ud, ud[s])
-        assert np.array_equal(single.inverse_dynamics(t[s], q, u, ud[s]), tau_back[s])
         ref = ld.forward_dynamics(model, q, u, tau, t=t[s])
         assert np.abs(one_ud - ref).max() <= 1e-12 * max(1.0, np.abs(ref).max())
-        assert np.abs(tau_back[s] - tau).max() <= 1e-9 * max(1.0, np.abs(tau).max())
+        if tau_back is not None:
+            assert np.array_equal(single.inverse_dynamics(t[s], q, u, ud[s]), tau_back[s])
+            assert np.abs(tau_back[s] - tau).max() <= 1e-9 * max(1.0, np.abs(tau).max())
+    assert (model.n > 16) == ("#define LD_SPARSE 1" in model.c_source)          # the paths meant
 
 
 def test_single_checks_its_arguments(rss):

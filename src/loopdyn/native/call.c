@@ -27,7 +27,7 @@ typedef struct {
     int n, k, p;                         /* coordinates, inputs, degrees of freedom */
     int *ind, *dep;                      /* the partition: p independent, n - p dependent speeds */
     double growth_limit, cond_limit;
-    void *work;
+    void *work_fd, *work_id;             /* each entry's work arrays, zeroed once (runtime.c: ld_work_size) */
 } Single;
 
 /* ``arg`` as a new reference to an aligned, C-contiguous float64 array of shape (size,), or NULL
@@ -119,7 +119,7 @@ static PyObject *forward_dynamics(Single *self, PyObject *const *args, Py_ssize_
     PyObject *qd = NULL, *ud = NULL, *out = NULL;
     if (!u || inputs(self, args[3], &tau)) goto done;
     if (!(qd = empty(self->n)) || !(ud = empty(self->n))) goto done;
-    const int code = self->fd(self->work, DATA(self->params), t, DATA(q), DATA(u), tau ? DATA(tau) : ZERO, self->ind,
+    const int code = self->fd(self->work_fd, DATA(self->params), t, DATA(q), DATA(u), tau ? DATA(tau) : ZERO, self->ind,
                               self->dep, DATA(qd), DATA(ud));
     if (code)
         failed(self, "forward_dynamics", code, t, q, 0.0);
@@ -149,7 +149,7 @@ static PyObject *inverse_dynamics(Single *self, PyObject *const *args, Py_ssize_
     PyObject *tau = NULL;
     double none[1];                      /* where a model without inputs has its one (SZ(LD_K)) */
     if (!ud || !(tau = empty(self->k))) goto done;
-    const int code = self->id(self->work, DATA(self->params), t, DATA(q), DATA(u), DATA(ud), self->ind, self->dep,
+    const int code = self->id(self->work_id, DATA(self->params), t, DATA(q), DATA(u), DATA(ud), self->ind, self->dep,
                               self->growth_limit, self->cond_limit, self->k ? DATA(tau) : none, &cond);
     if (code) {
         failed(self, "inverse_dynamics", code, t, q, cond);
@@ -163,11 +163,11 @@ done:
 static void single_dealloc(Single *self)
 {
     Py_XDECREF(self->owner); Py_XDECREF(self->params); Py_XDECREF(self->error);
-    PyMem_Free(self->ind); PyMem_Free(self->dep); PyMem_Free(self->work);
+    PyMem_Free(self->ind); PyMem_Free(self->dep); PyMem_Free(self->work_fd); PyMem_Free(self->work_id);
     Py_TYPE(self)->tp_free((PyObject *)self);
 }
 
-/* Single(owner, fd, id, params, n, k, ind, dep, growth_limit, cond_limit, work_size, error): the
+/* Single(owner, fd, id, params, n, k, ind, dep, growth_limit, cond_limit, fd_size, id_size, error): the
  * addresses fd and id (id 0: none), params a float64 array kept referenced, ind (p) and dep (n - p)
  * int sequences already checked by the caller, error the callable raising a failed evaluation's
  * exception (failed() above). */
@@ -177,9 +177,9 @@ static PyObject *single_new(PyTypeObject *type, PyObject *args, PyObject *kwargs
     unsigned long long fd, id;
     int n, k;
     double growth_limit, cond_limit;
-    Py_ssize_t work_size;
-    if (!PyArg_ParseTuple(args, "OKKO!iiOOddnO", &owner, &fd, &id, &PyArray_Type, &params, &n, &k, &ind, &dep,
-                          &growth_limit, &cond_limit, &work_size, &error))
+    Py_ssize_t fd_size, id_size;
+    if (!PyArg_ParseTuple(args, "OKKO!iiOOddnnO", &owner, &fd, &id, &PyArray_Type, &params, &n, &k, &ind, &dep,
+                          &growth_limit, &cond_limit, &fd_size, &id_size, &error))
         return NULL;
     if (!PyArray_ISCARRAY_RO((PyArrayObject *)params) || PyArray_TYPE((PyArrayObject *)params) != NPY_DOUBLE) {
         PyErr_SetString(PyExc_ValueError, "params must be a C-contiguous float64 array");
@@ -197,8 +197,9 @@ static PyObject *single_new(PyTypeObject *type, PyObject *args, PyObject *kwargs
     self->p = (int)p;
     self->ind = PyMem_Malloc(sizeof(int) * (p > 0 ? p : 1));
     self->dep = PyMem_Malloc(sizeof(int) * (m > 0 ? m : 1));
-    self->work = PyMem_Malloc(work_size > 0 ? work_size : 1);
-    if (p < 0 || m < 0 || p + m != n || !self->ind || !self->dep || !self->work) {
+    self->work_fd = PyMem_Calloc(1, fd_size > 0 ? fd_size : 1);
+    self->work_id = PyMem_Calloc(1, id_size > 0 ? id_size : 1);
+    if (p < 0 || m < 0 || p + m != n || !self->ind || !self->dep || !self->work_fd || !self->work_id) {
         if (!PyErr_Occurred()) PyErr_SetString(PyExc_ValueError, "ind and dep must partition the n speeds");
         Py_DECREF(self);
         return NULL;

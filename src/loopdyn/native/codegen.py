@@ -16,15 +16,25 @@ two halves, ``-DLD_UNIT=1`` and ``-DLD_UNIT=2``, which :func:`loopdyn.native.lib
 compiles in parallel and links into the same library: unit 1 the double groups and everything in
 long double (``evaluate_x`` through a hidden wrapper), unit 2 the double chain and the runtime.
 Each function is compiled once, by the same compiler and flags, so both builds compute the same.
+
+Large models with sparse ``J`` and ``M`` (:func:`sparse_path`) take the sparse path of the runtime,
+``#define LD_SPARSE 1``: the structural nonzeros of ``J``, ``Φ_q``, ``M`` and ``V`` (the groups'
+stores, :func:`patterns`) are printed as static CSR patterns, the groups no longer clear their
+matrix outputs (the runtime zeroes its work arrays once, ``LD_ALLOC``, and every evaluation writes
+the same nonzeros), and ``chain.c`` factors ``Ĵ`` as a band and solves eq. (20) in null-space form.
+The define is the one line that chooses: the same source with it flipped builds the other path.
+
 Unit 2 reads no generated expression: it compiles from :func:`runtime_unit`, a text of the
-dimensions alone (the groups' bodies left out), so its object is cached per dimension set and its
-compiler can start before the derivation ends; the full source names that text's digest.
+dimensions alone (the groups' bodies left out; on the sparse path the patterns too), so its object
+is cached per dimension set and, on the dense path, its compiler can start before the derivation
+ends; the full source names that text's digest.
 """
 from __future__ import annotations
 
 import hashlib
 import re
 from importlib import resources
+from types import SimpleNamespace
 
 import numpy as np
 
@@ -64,7 +74,10 @@ def c_function(name: str, g, args: dict) -> str:
         if sym in used:
             repl.append(f"    const real {sym} = {e};")
             used |= _symbols(e)
-    body = [f"    memset(o{k}, 0, {int(np.prod(shape, dtype=int))} * sizeof(real));"
+    # a matrix is cleared through LD_CLEAR: on the sparse path (c_source) its zeros are written
+    # once, when the work arrays are allocated, and each evaluation writes its nonzeros only
+    clear = ["LD_CLEAR" if len(shape) == 2 else "memset" for shape in g.shapes]
+    body = [f"    {clear[k]}(o{k}, 0, {int(np.prod(shape, dtype=int))} * sizeof(real));"
             for k, shape in enumerate(g.shapes)] + repl[::-1] + stores
     lines = [_declaration(name, args, len(g.shapes)), "{"]
     lines += [f"    (void){arg};" for arg in args]
@@ -92,6 +105,67 @@ def _stub(name: str) -> str:
     call one, its NaN would reach every result instead of a plausible number.  (A bare prototype
     would do as well, but GCC then allocates the live functions' registers otherwise.)"""
     return f"{_declaration(name, *_GROUPS[name])}\n{{\n    o0[0] = NAN;\n}}\n"
+
+
+def patterns(g) -> dict:
+    """The structurally nonzero entries of a group's matrix outputs: output index -> set of
+    (row, column), the stores :func:`c_function` prints (known at code generation)."""
+    out = {k: set() for k, shape in enumerate(g.shapes) if len(shape) == 2}
+    for k, idx in g.where:
+        if k in out:
+            out[k].add((int(idx[0]), int(idx[1])))
+    return out
+
+
+# The matrices the sparse path reads by pattern: name -> (group, output index), the union over
+# the groups that write it (J and V come from the velocity and the dynamics groups alike).
+_PATTERNS = {"J": (("velocity", 0), ("dynamics", 3)), "Phi": (("position", 1),), "M": (("dynamics", 0),),
+             "V": (("velocity", 2), ("dynamics", 5))}
+# The sparse path is chosen from this many coordinates on, where J and M are at most this dense.
+# On the N four-bar it is faster from n = 7 on (N = 5, n = 11: RHS 1.04 against 1.47 µs, ID 0.90
+# against 0.93 µs; benchmarks/README.md), but the established models below 16 coordinates (the
+# 2RSS+PPaP, the Delta) keep the dense path and its numbers bit for bit.
+SPARSE_MIN_N = 16
+SPARSE_MAX_DENSITY = 0.3
+
+
+def sparse_path(model, nonzero: dict) -> bool:
+    """Whether the model's source takes the sparse path: large enough, with sparse J and M
+    (``nonzero``: name -> set of (row, column), see :data:`_PATTERNS`)."""
+    n, m = model.n, model.m
+    return (n >= SPARSE_MIN_N and m > 0 and len(nonzero["J"]) <= SPARSE_MAX_DENSITY * m * n
+            and len(nonzero["M"]) <= SPARSE_MAX_DENSITY * n * n)
+
+
+def _pattern_text(name: str, rows: int, entries: set) -> str:
+    """A matrix's pattern as C: row pointers (rows + 1) and ascending columns, row by row (CSR)."""
+    ptr, col = [0], []
+    for i in range(rows):
+        col += sorted(j for r, j in entries if r == i)
+        ptr.append(len(col))
+    return (f"static const int ld_{name}_ptr[{rows + 1}] = {{{', '.join(map(str, ptr))}}};\n"
+            f"static const int ld_{name}_col[{max(len(col), 1)}] = {{{', '.join(map(str, col)) or '0'}}};\n"
+            f"static const ld_pattern_t ld_pattern_{name} = {{ld_{name}_ptr, ld_{name}_col}};")
+
+
+def _sparsity(model, stored: dict | None) -> list:
+    """The lines that choose the path (``#define LD_SPARSE 0`` or ``1``, the one line a test
+    flips to build the other) and the patterns the sparse path reads."""
+    nonzero = {name: set().union(*(stored[g][k] for g, k in where)) for name, where in _PATTERNS.items()} \
+        if stored else None
+    sparse = bool(nonzero) and sparse_path(model, nonzero)
+    rows = {"J": model.m, "Phi": model.m_h, "M": model.n, "V": model.n}
+    lines = ["typedef struct { const int *ptr, *col; } ld_pattern_t;   /* a matrix's nonzeros, CSR */",
+             f"#define LD_SPARSE {int(sparse)}", "#if LD_SPARSE",
+             "#define LD_CLEAR(o, zero, size) ((void)(o))", "#define LD_ALLOC(size) calloc(1, size)",
+             "#define LD_PATTERN(name) (&ld_pattern_##name)"]
+    if nonzero:
+        lines += [_pattern_text(name, rows[name], nonzero[name]) for name in _PATTERNS]
+        nnz = max(len(nonzero["J"]), len(nonzero["Phi"]))
+        lines.append(f"#define LD_NNZ {nnz}   /* J's or Φ's nonzeros, the more */")
+    lines += ["#else", "#define LD_CLEAR memset", "#define LD_ALLOC(size) malloc(size)",
+              "#define LD_PATTERN(name) ((const ld_pattern_t *)0)", "#endif"]
+    return lines
 
 
 def _symbols(text: str) -> set:
@@ -141,24 +215,32 @@ _SELDOM_END = """#pragma pop_macro("LD_KERNEL")
 #endif"""
 
 
-def c_source(model, functions: dict) -> str:
+def c_source(model, functions: dict, stored: dict | None = None) -> str:
     """The whole translation unit for ``model`` (a NumericModel under construction) from its
-    groups' C functions by name; ``-DLD_UNIT=1`` / ``2`` select its two halves (module docstring).
+    groups' C functions by name and their matrices' nonzeros (:func:`patterns` by group; None:
+    the dense path); ``-DLD_UNIT=1`` / ``2`` select its two halves (module docstring).
     Where unit 2 of it is :func:`runtime_unit` (the groups' declarations as that one assumes), a
     line before :data:`UNITS_END` names the latter's digest (:func:`runtime_of` reads it)."""
-    dims = (model.n, model.m, model.m_h, model.k)
-    source = _source("model " + model.name.replace("*/", ""), dims, functions)
+    dims, sparsity = (model.n, model.m, model.m_h, model.k), _sparsity(model, stored)
+    source = _source("model " + model.name.replace("*/", ""), dims, sparsity, functions)
     same = all(_prototype(functions[g]) == _prototype(_stub(g)) for g in NATIVE_GROUPS)
     if not (same and source.endswith(UNITS_END + "\n")):
         return source
-    return source[:-len(UNITS_END) - 1] + f"/* runtime unit {_digest(runtime_unit(*dims))} */\n{UNITS_END}\n"
+    runtime = runtime_unit(*dims, sparsity=sparsity if _SPARSE in sparsity else None)
+    return source[:-len(UNITS_END) - 1] + f"/* runtime unit {_digest(runtime)} */\n{UNITS_END}\n"
 
 
-def runtime_unit(n: int, m: int, m_h: int, k: int) -> str:
+_SPARSE = "#define LD_SPARSE 1"
+
+
+def runtime_unit(n: int, m: int, m_h: int, k: int, sparsity: list | None = None) -> str:
     """The text unit 2 of every model of these dimensions compiles (``-DLD_UNIT=2``): the source
     of :func:`c_source` with the groups' bodies left out, which unit 2 never calls (:func:`_stub`;
-    the 2RSS+PPaP's unit 2 is the same machine code, instruction for instruction, either way)."""
-    return _source("the runtime", (n, m, m_h, k), {g: _stub(g) for g in _GROUPS})
+    the 2RSS+PPaP's unit 2 is the same machine code, instruction for instruction, either way).
+    ``sparsity``: a sparse model's lines of :func:`_sparsity` (its patterns); None the dense path's,
+    whose patterns the preprocessor drops."""
+    lines = sparsity or _sparsity(SimpleNamespace(n=n, m=m, m_h=m_h), None)
+    return _source("the runtime", (n, m, m_h, k), lines, {g: _stub(g) for g in _GROUPS})
 
 
 def runtime_of(source: str):
@@ -168,7 +250,13 @@ def runtime_of(source: str):
     digest = re.search(r"^/\* runtime unit ([0-9a-f]+) \*/\n" + re.escape(UNITS_END) + r"\s*$", source, re.M)
     if not (found and digest):
         return None
-    text = runtime_unit(*map(int, found.groups()))
+    sparsity = None
+    if re.search("^" + _SPARSE + "$", source, re.M):
+        block = re.search(r"^typedef struct \{ const int \*ptr, \*col; \} ld_pattern_t;.*?^#endif$", source, re.M | re.S)
+        sparsity = block.group(0).split("\n") if block else None
+        if sparsity is None:
+            return None
+    text = runtime_unit(*map(int, found.groups()), sparsity=sparsity)
     return text if _digest(text) == digest.group(1) else None
 
 
@@ -176,12 +264,13 @@ def _digest(text: str) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:24]
 
 
-def _source(title: str, dims, functions: dict) -> str:
-    """:func:`c_source` for ``title`` (a comment) and the dimensions ``(n, m, m_h, k)``."""
+def _source(title: str, dims, sparsity: list, functions: dict) -> str:
+    """:func:`c_source` for ``title`` (a comment), the dimensions ``(n, m, m_h, k)`` and the
+    lines of :func:`_sparsity`."""
     head = ["/* generated by loopdyn for " + title + " */",
             "#include <tgmath.h>", "#include <float.h>", "#include <string.h>", _HELPERS,
             f"#define LD_N {dims[0]}", f"#define LD_M {dims[1]}", f"#define LD_MH {dims[2]}",
-            f"#define LD_K {dims[3]}", _text("runtime.h"), _UNITS]
+            f"#define LD_K {dims[3]}", *sparsity, _text("runtime.h"), _UNITS]
     chain, runtime_h = _text("chain.c"), _text("runtime.h")
     evaluate, inputs = _signature(chain, r"static int R\(evaluate\)"), _signature(runtime_h, r"static int ld_inputs")
     units = evaluate is not None and inputs is not None

@@ -30,7 +30,7 @@ import numpy as np
 
 from ..cache import cache_dir
 from ..errors import LoopdynError, SingularConfigurationError
-from .codegen import UNITS_END, runtime_of, runtime_unit
+from .codegen import SPARSE_MIN_N, UNITS_END, runtime_of, runtime_unit
 from .threads import thread_count
 
 # LD_THREADS: the batched drivers split their samples over threads (runtime.c; the exported C has none)
@@ -228,8 +228,8 @@ def prepare(n, m, m_h, k) -> "_Unit | None":
     (the derivation and the code generation meanwhile run on another core).  Returns the compiler
     at work (for :meth:`_Unit.cancel`), or None (nothing to do, no compiler, ``LOOPDYN_NATIVE=0``)."""
     cc = compiler()
-    if os.environ.get("LOOPDYN_NATIVE", "1") == "0" or not cc:
-        return None
+    if os.environ.get("LOOPDYN_NATIVE", "1") == "0" or not cc or n >= SPARSE_MIN_N:
+        return None            # (from SPARSE_MIN_N coordinates on, the path and its patterns are not known yet)
     folder = cache_dir() / "native"
     try:                       # a head start only: whatever stops it leaves the build to build()
         folder.mkdir(parents=True, exist_ok=True)
@@ -353,7 +353,7 @@ class Library:
         self.Rhs = type("Rhs", (ctypes.Structure,), {"_fields_": [
             ("ind_q", ctypes.c_int * _sz(self.nq)), ("dep_q", ctypes.c_int * _sz(mh)),
             ("ind_u", ctypes.c_int * _sz(self.p)), ("dep_u", ctypes.c_int * _sz(m)),
-            ("tau", dbl * _sz(k)), ("tol", dbl), ("t_ref", dbl), ("q_ref", dbl * n), ("qd_ref", dbl * n),
+            ("tau", dbl * _sz(k)), ("tol", dbl), ("t_ref", dbl), ("q_ref", dbl * n), ("qd_ref", dbl * n), ("qdd_ref", dbl * n),
             ("q", dbl * n), ("u", dbl * n), ("qd", dbl * n), ("growth", dbl), ("shrink0", dbl), ("near", i32),
             ("nfev", ctypes.c_long), ("nfev_x", ctypes.c_long),
             ("law", i32), ("pp_n", i32), ("pp_order", i32), ("pp_x", _D), ("pp_c", _D),
@@ -468,10 +468,10 @@ class Library:
         if ext is None:
             return Single(self, ind, dep, growth_limit, float(cond_limit))
         fn = lambda name: ctypes.cast(getattr(self.lib, name), ctypes.c_void_p).value   # noqa: E731
-        self.lib.ld_work_size.restype = ctypes.c_size_t
+        self.lib.ld_work_size.restype, self.lib.ld_work_size.argtypes = ctypes.c_size_t, [ctypes.c_int]
         return ext.Single(self, fn("ld_forward_dynamics_1"), fn("ld_inverse_dynamics_1") if self.k == self.p else 0,
                           self.params, self.n, self.k, ind[:self.p].tolist(), dep[:self.m].tolist(), growth_limit,
-                          float(cond_limit), self.lib.ld_work_size(), _failed)
+                          float(cond_limit), self.lib.ld_work_size(0), self.lib.ld_work_size(1), _failed)
 
     def inverse_dynamics(self, t, q, u, ud, ind_u, dep_u, cond_limit, growth_limit=None, threads=None):
         """``(code, τ (N, k), cond (N,), first bad sample, growth (N,), sign (N,))`` over N samples

@@ -7,10 +7,11 @@
 #endif
 
 /* Each driver takes its work arrays from one heap allocation per call (the n x n ones overflowed
- * the stack near n = 270); WITH_WORK(type, name, init, call) runs init, then call, with name
- * pointing at them (init hands the parameters p to the work arrays that call the groups). */
+ * the stack near n = 270), zeroed on the sparse path (LD_ALLOC), whose groups write only their
+ * matrices' nonzeros; WITH_WORK(type, name, init, call) runs init, then call, with name pointing
+ * at them (init hands the parameters p to the work arrays that call the groups). */
 #define WITH_WORK(type, name, init, call) do {                         \
-        type *name = malloc(sizeof(type));                             \
+        type *name = LD_ALLOC(sizeof(type));                           \
         if (!name) return LD_MEMORY;                                   \
         init;                                                          \
         const int code_ = (call);                                      \
@@ -71,8 +72,8 @@ static int forward_dynamics(ld_work_t *w, int N, const double *t, const double *
 {
     for (int s = 0; s < N; s++) {
         *bad = s;
-        if (accelerations(w, q + s * LD_N, u + s * LD_N, t[s], tau + s * LD_K, ind_u, dep_u, NULL, qd + s * LD_N,
-                          ud + s * LD_N))
+        if (accelerations(w, q + s * LD_N, u + s * LD_N, t[s], tau + s * LD_K, ind_u, dep_u, NULL, NULL,
+                          qd + s * LD_N, ud + s * LD_N))
             return LD_SINGULAR;
     }
     *bad = -1;
@@ -135,16 +136,12 @@ static int inverse_dynamics(ld_id_work_t *w, int N, const double *t, const doubl
         double growth = 0.0;
         *bad = s;
         ld_dynamics(qs, us, t[s], w->p, M, h, Q, J, bias, V, wk);
-        if (LD_M && eliminate(LD_M, J, NULL, ind_u, dep_u, X, &growth, &w->F)) return LD_SINGULAR;
+        if (LD_M && eliminate(LD_PATTERN(J), LD_M, J, NULL, ind_u, dep_u, X, &growth, &w->F)) return LD_SINGULAR;
         growth_out[s] = LD_M ? growth : 1.0;
         sign_out[s] = LD_M ? factor_sign(&w->F) : 1.0;
         if (!(growth < growth_limit)) return LD_CONDITION;
         spread(X, ind_u, dep_u, B, NULL);
-        for (int i = 0; i < LD_N; i++) {
-            double v = h[i];
-            for (int j = 0; j < LD_N; j++) v += M[i * LD_N + j] * uds[j];
-            r[i] = v;
-        }
+        mv(LD_PATTERN(M), M, uds, h, r);
         project(B, Q, LD_P, SZ(LD_K), r, A, tau + s * SZ(LD_K));
         /* 1-norm condition number of BᵀQ from its explicit inverse (p is small) */
         const double norm_a = norm1(LD_P, A);
@@ -234,7 +231,7 @@ static int inverse_kinematics(ld_ik_work_t *work, const ld_ik_args_t *a, int s0,
         a->res[s] = 0.0;
         if (LD_MH && newton(&work->chain, qs, t[s], dep, a->tol, 50, a->res + s, 100.0 * a->tol)) return LD_NEWTON;
         ld_velocity(qs, t[s], work->chain.p, J, w, V, wk);
-        if (LD_M && eliminate(LD_M, J, w, ind, dep, X, &growth, F)) return LD_SINGULAR;
+        if (LD_M && eliminate(LD_PATTERN(J), LD_M, J, w, ind, dep, X, &growth, F)) return LD_SINGULAR;
         a->growth[s] = LD_M ? growth : 1.0;
         a->sign[s] = LD_M ? factor_sign(F) : 1.0;
         if (!(growth < a->cond_limit)) return LD_CONDITION;
@@ -263,7 +260,7 @@ static int inverse_kinematics(ld_ik_work_t *work, const ld_ik_args_t *a, int s0,
 static int ik_segments(const void *args, int k0, int nk, int *bad)
 {
     const ld_ik_args_t *a = args;
-    ld_ik_work_t *w = malloc(sizeof(ld_ik_work_t));
+    ld_ik_work_t *w = LD_ALLOC(sizeof(ld_ik_work_t));
     if (!w) return LD_MEMORY;
     w->chain.p = a->p;
     for (int k = k0; k < k0 + nk; k++) {
@@ -391,7 +388,7 @@ static int computed_torque(struct ld_law_work *w, double t, const double *q, con
     double *restrict ud = w->ud, *restrict r = w->r, *restrict rhs = w->rhs;
     if (LD_K != LD_P) return LD_FAILED;
     ld_dynamics(q, u, t, w->p, w->M, w->h, w->Q, w->J, w->bias, w->V, w->wk);
-    if (LD_M && eliminate(LD_M, w->J, NULL, ind, dep, w->X, NULL, &w->F)) return LD_SINGULAR;
+    if (LD_M && eliminate(LD_PATTERN(J), LD_M, w->J, NULL, ind, dep, w->X, NULL, &w->F)) return LD_SINGULAR;
     spread(w->X, ind, dep, w->B, NULL);
     for (int j = 0; j < LD_P; j++) ud[ind[j]] = tau[j];
     for (int i = 0; i < LD_M; i++) {    /* Ĵ u̇_dep = -(J̇u + ẇ) - J_ind a */
@@ -401,11 +398,7 @@ static int computed_torque(struct ld_law_work *w, double t, const double *q, con
     }
     if (LD_M) factor_solve(&w->F, rhs);
     for (int i = 0; i < LD_M; i++) ud[dep[i]] = rhs[i];
-    for (int i = 0; i < LD_N; i++) {
-        double v = w->h[i];
-        for (int j = 0; j < LD_N; j++) v += w->M[i * LD_N + j] * ud[j];
-        r[i] = v;
-    }
+    mv(LD_PATTERN(M), w->M, ud, w->h, r);
     project(w->B, w->Q, LD_P, SZ(LD_K), r, w->A, tau);
     if (lu(LD_P, w->A, w->piv)) return LD_SINGULAR;
     lu_solve(LD_P, w->A, w->piv, tau, 1);
@@ -453,7 +446,8 @@ static int rhs(ld_rhs_t *c, ld_sim_work_t *w, double t, const double *y, double 
 {
     double g = 0.0, shrink = 1.0;
     c->nfev++;
-    for (int i = 0; i < LD_N; i++) c->q[i] = c->q_ref[i] + (t - c->t_ref) * c->qd_ref[i];
+    const double dt = t - c->t_ref;
+    for (int i = 0; i < LD_N; i++) c->q[i] = c->q_ref[i] + dt * (c->qd_ref[i] + 0.5 * dt * c->qdd_ref[i]);
     const int code = evaluate(c, &w->d, t, y, c->q, c->u, c->qd, dy, &g, &shrink);
     if (!(c->shrink0 > 0.0)) c->shrink0 = shrink;
     c->near = shrink > LD_NEAR * c->shrink0;
@@ -471,13 +465,25 @@ static int rhs(ld_rhs_t *c, ld_sim_work_t *w, double t, const double *y, double 
     return code;
 }
 
+/* q̈ ≈ V u̇ (exact for the default speeds; V̇u + ẇ left out) of the last evaluation, in double:
+ * Newton's second-order guess of the next step's stages (rhs()), which saves a fifth of its LUs
+ * (2RSS+PPaP: 2.61 -> 2.16 per evaluation; a backward difference of q̇ saves half as many). */
+static void second_rate(const ld_sim_work_t *w, double *qdd)
+{
+    for (int i = 0; i < LD_N; i++) {
+        double s = 0.0;
+        for (int j = 0; j < LD_N; j++) s += w->d.acc.V[i * LD_N + j] * w->d.eval.ud[j];
+        qdd[i] = s;
+    }
+}
+
 /* Growth of the coordinate partition (∂f/∂q split by ind_q/dep_q) at c->q. */
 static double coordinate_growth(ld_rhs_t *c, ld_sim_work_t *w, double t)
 {
     double g = INFINITY;
     if (!LD_MH) return 0.0;
     ld_position(c->q, t, w->d.p, w->f, w->Phi);
-    return eliminate(LD_MH, w->Phi, NULL, c->ind_q, c->dep_q, w->X, &g, &w->F) ? INFINITY : g;
+    return eliminate(LD_PATTERN(Phi), LD_MH, w->Phi, NULL, c->ind_q, c->dep_q, w->X, &g, &w->F) ? INFINITY : g;
 }
 
 typedef struct {
@@ -617,6 +623,7 @@ static int simulate(ld_rhs_t *c, ld_sim_t *s, ld_sim_work_t *w)
         /* accepted: the last evaluation is the new state (FSAL), and Newton's new reference */
         memcpy(s->y, yn, sizeof(double) * NY);
         memcpy(s->f, K[STAGES], sizeof(double) * NY);
+        second_rate(w, c->qdd_ref);
         c->t_ref = s->t;
         memcpy(c->q_ref, c->q, sizeof c->q);
         memcpy(c->qd_ref, c->qd, sizeof c->qd);
@@ -651,11 +658,13 @@ int ld_sizes(int *out)
     return 0;
 }
 
-/* --- one state with the caller's work arrays (ld_work_size() bytes, kept between calls): the
- * one-evaluation entry from Python (call.c), which spares the per-call allocation of the drivers */
-size_t ld_work_size(void)
+/* --- one state with the caller's work arrays, kept between calls: the one-evaluation entry from
+ * Python (call.c), which spares the per-call allocation of the drivers.  Each entry has arrays of
+ * its own, ld_work_size(0) bytes for the forward dynamics and ld_work_size(1) for the inverse,
+ * zeroed once (the sparse path's groups write only their matrices' nonzeros, as with LD_ALLOC) */
+size_t ld_work_size(int inverse)
 {
-    return sizeof(ld_work_t) > sizeof(ld_id_work_t) ? sizeof(ld_work_t) : sizeof(ld_id_work_t);
+    return inverse ? sizeof(ld_id_work_t) : sizeof(ld_work_t);
 }
 
 int ld_forward_dynamics_1(void *work, const double *p, double t, const double *q, const double *u, const double *tau,
