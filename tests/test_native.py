@@ -346,6 +346,7 @@ def test_the_runtime_compiles_while_deriving_and_stops_with_it(tmp_path, monkeyp
     from loopdyn.cache import cached_model
     from loopdyn.native import library
     monkeypatch.setenv("LOOPDYN_CACHE", str(tmp_path))
+    monkeypatch.setattr(library, "_core_free", lambda: True)         # whatever the machine's load
     started = []
     real = library.prepare
     monkeypatch.setattr(library, "prepare", lambda *dims: started.append(real(*dims)) or started[-1])
@@ -362,6 +363,7 @@ def test_the_runtime_compiles_while_deriving_and_stops_with_it(tmp_path, monkeyp
     assert not [p for p in (tmp_path / "native").iterdir() if not p.name.startswith("runtime_")]
     monkeypatch.undo()
     started.clear()
+    monkeypatch.setattr(library, "_core_free", lambda: True)
     monkeypatch.setattr(library, "prepare", lambda *dims: started.append(real(*dims)) or started[-1])
     monkeypatch.setenv("LOOPDYN_CACHE", str(tmp_path / "second"))
     model, hit = cached_model(mech, directory=tmp_path / "second")
@@ -421,3 +423,19 @@ def test_the_runtime_unit_is_the_models_own_unit_2(rss, tmp_path):
         objects.append(library._Unit(library.compiler(), tmp_path / name / "model.c", 2, tmp_path / name / "u2.o"))
     own, runtime = (_live_code(u.wait()) for u in objects)
     assert len(own) > 1000 and own == runtime
+
+
+def test_no_early_compile_on_a_busy_machine_or_a_large_model(tmp_path, monkeypatch):
+    """The early compile waits for build() when no core is free (load average at the cores) or
+    when the model may take the sparse path (its patterns unknown at the dimensions)."""
+    from loopdyn.native import library
+    monkeypatch.setenv("LOOPDYN_CACHE", str(tmp_path))
+    monkeypatch.setattr(library.os, "getloadavg", lambda: (float(library.cores()),) * 3)
+    assert library.prepare(11, 8, 8, 3) is None
+    monkeypatch.setattr(library.os, "getloadavg", lambda: (0.0,) * 3)
+    assert library.prepare(library.SPARSE_MIN_N, 8, 8, 3) is None
+    unit = library.prepare(11, 8, 8, 3)
+    assert isinstance(unit, library._Unit)
+    with library._PENDING_LOCK:
+        library._PENDING.pop(unit.target)
+    unit.cancel()

@@ -31,7 +31,7 @@ import numpy as np
 from ..cache import cache_dir
 from ..errors import LoopdynError, SingularConfigurationError
 from .codegen import SPARSE_MIN_N, UNITS_END, runtime_of, runtime_unit
-from .threads import thread_count
+from .threads import cores, thread_count
 
 # LD_THREADS: the batched drivers split their samples over threads (runtime.c; the exported C has none)
 FLAGS = ["-O2", "-std=c99", "-fPIC", "-shared", "-pthread", "-DLD_THREADS", "-Werror=implicit-function-declaration"]
@@ -228,7 +228,7 @@ def prepare(n, m, m_h, k) -> "_Unit | None":
     (the derivation and the code generation meanwhile run on another core).  Returns the compiler
     at work (for :meth:`_Unit.cancel`), or None (nothing to do, no compiler, ``LOOPDYN_NATIVE=0``)."""
     cc = compiler()
-    if os.environ.get("LOOPDYN_NATIVE", "1") == "0" or not cc or n >= SPARSE_MIN_N:
+    if os.environ.get("LOOPDYN_NATIVE", "1") == "0" or not cc or n >= SPARSE_MIN_N or not _core_free():
         return None            # (from SPARSE_MIN_N coordinates on, the path and its patterns are not known yet)
     folder = cache_dir() / "native"
     try:                       # a head start only: whatever stops it leaves the build to build()
@@ -241,6 +241,17 @@ def prepare(n, m, m_h, k) -> "_Unit | None":
     with _PENDING_LOCK:
         _PENDING[unit.target] = unit
     return unit
+
+
+def _core_free() -> bool:
+    """Whether a core is free for the early compile beside the derivation's: the load average of
+    the last minute below the process's cores less a half.  On a busy machine the compiler would
+    take the derivation's core (2RSS+PPaP at load 2.3 on 2 cores: 2.0 s cold, as without it), and
+    :func:`build` compiles both units at once after the code generation instead."""
+    try:
+        return os.getloadavg()[0] < cores() - 0.5
+    except (AttributeError, OSError):             # no load average (Windows): assume a free core
+        return True
 
 
 @contextlib.contextmanager
