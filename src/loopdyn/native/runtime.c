@@ -154,6 +154,7 @@ static int inverse_dynamics(ld_id_work_t *w, int N, const double *t, const doubl
         lu_solve(LD_P, A, piv, Ainv, LD_P);
         cond[s] = norm_a * norm1(LD_P, Ainv);
         if (!(cond[s] < cond_limit)) return LD_CONDITION;
+        if (!isfinite(max_abs(LD_K, tau + s * SZ(LD_K)))) return LD_SINGULAR;   /* a NaN or inf in u, u̇ */
     }
     *bad = -1;
     return LD_OK;
@@ -470,11 +471,7 @@ static int rhs(ld_rhs_t *c, ld_sim_work_t *w, double t, const double *y, double 
  * (2RSS+PPaP: 2.61 -> 2.16 per evaluation; a backward difference of q̇ saves half as many). */
 static void second_rate(const ld_sim_work_t *w, double *qdd)
 {
-    for (int i = 0; i < LD_N; i++) {
-        double s = 0.0;
-        for (int j = 0; j < LD_N; j++) s += w->d.acc.V[i * LD_N + j] * w->d.eval.ud[j];
-        qdd[i] = s;
-    }
+    mv(LD_PATTERN(V), w->d.acc.V, w->d.eval.ud, NULL, qdd);
 }
 
 /* Growth of the coordinate partition (∂f/∂q split by ind_q/dep_q) at c->q. */
