@@ -2,28 +2,36 @@
 
 The library is built with the system C compiler (``$CC``, default ``cc``) at first use and
 kept under the model cache (``$LOOPDYN_CACHE/native``) keyed by a hash of its source, so a
-second process loads it in milliseconds.  Where there is no compiler, or
-``LOOPDYN_NATIVE=0``, :func:`native` returns None and every algorithm runs its NumPy path.
-Arrays cross the boundary as pointers to C-contiguous float64 / int32 buffers.
+second process loads it in milliseconds.  Its runtime half is an object of the dimensions alone,
+cached there too and started by :func:`prepare` while the model is still being derived.  Where
+there is no compiler, or ``LOOPDYN_NATIVE=0``, :func:`native` returns None and every algorithm
+runs its NumPy path.  Arrays cross the boundary as pointers to C-contiguous float64 / int32
+buffers (ctypes), or, for one evaluation at a time, through the extension module of
+:meth:`Library.single`.
 """
 from __future__ import annotations
 
+import atexit
+import contextlib
 import copy
 import ctypes
+import functools
 import hashlib
 import os
 import shutil
 import subprocess
+import sys
 import tempfile
 import threading
+from importlib import resources
 from pathlib import Path
 
 import numpy as np
 
 from ..cache import cache_dir
-from ..errors import LoopdynError
-from .codegen import UNITS_END
-from .threads import thread_count
+from ..errors import LoopdynError, SingularConfigurationError
+from .codegen import SPARSE_MIN_N, UNITS_END, runtime_of, runtime_unit
+from .threads import cores, thread_count
 
 # LD_THREADS: the batched drivers split their samples over threads (runtime.c; the exported C has none)
 FLAGS = ["-O2", "-std=c99", "-fPIC", "-shared", "-pthread", "-DLD_THREADS", "-Werror=implicit-function-declaration"]
@@ -77,9 +85,11 @@ def build(source: str, folder: Path | None = None) -> Path:
     """Path of the shared library compiled from ``source``, compiling it unless cached.
 
     A source with units (:mod:`loopdyn.native.codegen`) compiles as its two halves, each its own
-    compiler process at once (the machine's cores), then one link; any other source as one unit."""
+    compiler process at once (the machine's cores), then one link; its unit 2, the runtime of
+    its dimensions, comes from the object cache when there (or from :func:`prepare`'s compiler
+    if one is at work on it).  Any other source compiles as one unit."""
     cc = compiler()
-    digest = hashlib.sha256("\n".join([cc, *FLAGS, source]).encode()).hexdigest()[:24]
+    digest = _digest(cc, FLAGS, source)
     folder = Path(folder) if folder is not None else cache_dir() / "native"
     lib = folder / f"ld_{digest}.so"
     if lib.exists():
@@ -90,26 +100,239 @@ def build(source: str, folder: Path | None = None) -> Path:
         src.write_text(source)
         global builds
         builds += 1
+        inputs = [src]
         if source.rstrip().endswith(UNITS_END):
-            compile_flags = [f for f in FLAGS if f != "-shared"]
-            objs = [Path(tmp) / f"unit{k}.o" for k in (1, 2)]
-            jobs = [subprocess.Popen([cc, *compile_flags, f"-DLD_UNIT={k}", "-c", "-o", str(o), str(src)],
-                                     stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-                    for k, o in zip((1, 2), objs)]
-            for job, stderr in [(job, job.communicate()[1]) for job in jobs]:    # both ended before a check
-                _check(cc, job.returncode, stderr)
-            inputs = objs
-        else:
-            inputs = [src]
-        run = subprocess.run([cc, *FLAGS, "-o", str(out), *map(str, inputs), "-lm"], capture_output=True, text=True)
-        _check(cc, run.returncode, run.stderr)
+            inputs = _units(cc, source, src, folder)
+        try:
+            _link(cc, inputs, out)
+        except BuildError:
+            if inputs[-1].parent == Path(tmp):
+                raise
+            inputs[-1].unlink(missing_ok=True)       # a damaged runtime object: compiled again
+            _link(cc, _units(cc, source, src, folder), out)
         out.replace(lib)                       # atomic: a concurrent process sees all or nothing
     return lib
+
+
+def _digest(cc, flags, text) -> str:
+    return hashlib.sha256("\n".join([cc, _compiler_id(cc), *flags, text]).encode()).hexdigest()[:24]
+
+
+@functools.lru_cache(maxsize=None)
+def _compiler_id(cc) -> str:
+    """The compiler's program as a file (path, size, time): an upgraded compiler builds anew."""
+    st = os.stat(os.path.realpath(cc))
+    return f"{os.path.realpath(cc)} {st.st_size} {st.st_mtime_ns}"
+
+
+COMPILE = [f for f in FLAGS if f != "-shared"]       # an object of a library
+
+
+def _units(cc, source, src, folder) -> list:
+    """The two objects of the source with units at ``src``: unit 1 compiled beside it, unit 2 from
+    the object cache of ``folder`` (the runtime text of the dimensions,
+    :func:`~loopdyn.native.codegen.runtime_of`), else, or if that fails to build, from ``src``."""
+    runtime = runtime_of(source)
+    own = lambda k: _Unit(cc, src, k, src.with_name(f"unit{k}.o"))     # noqa: E731
+    units = [own(1)]
+    try:
+        units.append((_runtime(cc, runtime, folder) if runtime is not None else None) or own(2))
+        objects = [u if isinstance(u, Path) else u.wait() for u in units]
+        if objects[1] is None and runtime is not None:     # the runtime's own build failed: the model's
+            units[1] = own(2)
+            objects[1] = units[1].wait()
+    finally:
+        for u in units:
+            if isinstance(u, _Unit):
+                u.cancel()                                 # only where an error came first
+    for unit, obj in zip(units, objects):
+        if obj is None:
+            _check(cc, 1, unit.stderr)
+    return objects
+
+
+def _link(cc, inputs, out):
+    run = subprocess.run([cc, *FLAGS, "-o", str(out), *map(str, inputs), "-lm"], capture_output=True, text=True)
+    _check(cc, run.returncode, run.stderr)
 
 
 def _check(cc, code, stderr):
     if code:
         raise BuildError(f"{cc} failed on the generated source:\n{stderr[-2000:]}")
+
+
+class _Unit:
+    """One compiler process making the object ``target`` of unit ``unit`` of the source ``src``,
+    into a file of its own renamed onto ``target`` once whole (concurrent processes never see
+    half an object); with ``text``, ``src`` is written first, in a folder of its own."""
+
+    def __init__(self, cc, src, unit, target, text=None):
+        self.target, self.stderr, self.folder = target, "", None
+        if text is not None:
+            self.folder = Path(tempfile.mkdtemp(prefix=".unit-", dir=target.parent))
+            src = self.folder / "model.c"              # the same name as a model's own unit 2
+            src.write_text(text)
+        self.obj = (self.folder or target.parent) / f".{target.name}.{os.getpid()}.tmp"
+        self.lock, self.pid = threading.Lock(), os.getpid()
+        self.job = subprocess.Popen([cc, *COMPILE, f"-DLD_UNIT={unit}", "-c", "-o", str(self.obj), str(src)],
+                                    stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+
+    def wait(self) -> Path | None:
+        """The object, or None if the compiler failed (its message in ``stderr``)."""
+        with self.lock:
+            if self.job is not None:
+                self.stderr = self.job.communicate()[1]
+                if not self.job.returncode:
+                    os.replace(self.obj, self.target)
+                self.job = None
+                self._clean()
+        return self.target if self.target.exists() else None
+
+    def cancel(self):
+        """Stop the compiler if still at work (an object it finished still goes to ``target``)."""
+        with self.lock:
+            if self.job is not None and self.job.poll() is None:
+                self.job.kill()
+        self.wait()
+
+    def _clean(self):
+        Path(self.obj).unlink(missing_ok=True)
+        if self.folder is not None:
+            shutil.rmtree(self.folder, ignore_errors=True)
+
+
+# The compilers at work on a runtime object (its cache path -> _Unit), started by prepare
+_PENDING: dict = {}
+_PENDING_LOCK = threading.Lock()
+
+
+def _runtime(cc, text, folder):
+    """The cached object of the runtime unit ``text`` under ``folder`` (a Path), the compiler at
+    work on it (a _Unit), or a new compiler started on it; None where the folder is not writable."""
+    target = folder / f"runtime_{_digest(cc, COMPILE, text)}.o"
+    with _PENDING_LOCK:
+        if target.exists():
+            return target
+        unit = _PENDING.pop(target, None)
+        if unit is None:
+            try:
+                unit = _Unit(cc, None, 2, target, text)
+            except OSError:
+                return None
+        return unit
+
+
+def prepare(n, m, m_h, k) -> "_Unit | None":
+    """Start compiling the runtime unit of a model of dimensions ``(n, m, m_h, k)`` in the
+    background, unless its object is cached, so that :func:`build` finds it done or under way
+    (the derivation and the code generation meanwhile run on another core).  Returns the compiler
+    at work (for :meth:`_Unit.cancel`), or None (nothing to do, no compiler, ``LOOPDYN_NATIVE=0``)."""
+    cc = compiler()
+    if os.environ.get("LOOPDYN_NATIVE", "1") == "0" or not cc or n >= SPARSE_MIN_N or not _core_free():
+        return None            # (from SPARSE_MIN_N coordinates on, the path and its patterns are not known yet)
+    folder = cache_dir() / "native"
+    try:                       # a head start only: whatever stops it leaves the build to build()
+        folder.mkdir(parents=True, exist_ok=True)
+        unit = _runtime(cc, runtime_unit(n, m, m_h, k), folder)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    if not isinstance(unit, _Unit):
+        return None
+    with _PENDING_LOCK:
+        _PENDING[unit.target] = unit
+    return unit
+
+
+def _core_free() -> bool:
+    """Whether a core is free for the early compile beside the derivation's: the load average of
+    the last minute below the process's cores less a half.  On a busy machine the compiler would
+    take the derivation's core (2RSS+PPaP at load 2.3 on 2 cores: 2.0 s cold, as without it), and
+    :func:`build` compiles both units at once after the code generation instead."""
+    try:
+        return os.getloadavg()[0] < cores() - 0.5
+    except (AttributeError, OSError):             # no load average (Windows): assume a free core
+        return True
+
+
+@contextlib.contextmanager
+def prepared():
+    """A callable ``(n, m, m_h, k)`` starting :func:`prepare` (for ``derive(dimensions=...)``); an
+    error in the block stops the compilers it started."""
+    started = []
+    try:
+        yield lambda *dims: started.append(prepare(*dims))
+    except BaseException:
+        for unit in filter(None, started):
+            with _PENDING_LOCK:
+                _PENDING.pop(unit.target, None)
+            unit.cancel()
+        raise
+
+
+@atexit.register
+def _cancel_pending():
+    """No compiler outlives the process that started it."""
+    with _PENDING_LOCK:
+        units = list(_PENDING.values())
+        _PENDING.clear()
+    for unit in units:
+        if unit.pid == os.getpid():            # not a forked child's copy of its parent's list
+            unit.cancel()
+
+
+# The one-evaluation entry from Python (call.c): one extension module for every model, built for
+# the running Python and NumPy and cached beside the libraries; None where it cannot be (no
+# Python headers, no compiler, LOOPDYN_NATIVE=0), and the ctypes path serves instead.
+_EXTENSION = []
+
+
+def extension():
+    """The ``_ldcall`` module of :mod:`loopdyn.native`'s ``call.c``, built or loaded on first call,
+    or None."""
+    if not _EXTENSION:
+        with _BUILDING:
+            if not _EXTENSION:
+                _EXTENSION.append(_load_extension())
+    return _EXTENSION[0]
+
+
+def _load_extension():
+    import importlib.util
+    import sysconfig
+    include = Path(sysconfig.get_paths()["include"])
+    cc = compiler()
+    if os.environ.get("LOOPDYN_NATIVE", "1") == "0" or not cc or not (include / "Python.h").exists():
+        return None
+    flags = ["-O2", "-fPIC", "-shared", f"-I{include}", f"-I{np.get_include()}"]
+    suffix = sysconfig.get_config_var("EXT_SUFFIX") or ".so"
+    text = resources.files(__package__).joinpath("call.c").read_text()
+    name = f"ldcall_{_digest(cc, [*flags, sys.version, np.__version__], text)}{suffix}"
+    try:
+        path = _built(cc, flags, text, name, cache_dir() / "native")
+    except OSError:
+        path = _built(cc, flags, text, name, Path(tempfile.mkdtemp(prefix="loopdyn-native-")))
+    if path is None:
+        return None
+    spec = importlib.util.spec_from_file_location("_ldcall", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def _built(cc, flags, text, name, folder):
+    """``folder / name`` compiled from the C ``text`` unless there, or None if the compiler fails."""
+    out = folder / name
+    if not out.exists():
+        folder.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryDirectory(dir=folder) as tmp:
+            src = Path(tmp) / "call.c"
+            src.write_text(text)
+            global builds
+            builds += 1
+            if subprocess.run([cc, *flags, "-o", str(Path(tmp) / name), str(src)], capture_output=True).returncode:
+                return None
+            (Path(tmp) / name).replace(out)
+    return out
 
 
 def _sz(x: int) -> int:
@@ -241,6 +464,26 @@ class Library:
                                             ptr(qd), ptr(ud), ptr(bad))
         return CODES[code], qd, ud, int(bad[0])
 
+    def single(self, ind_u, dep_u, cond_limit=1e6, growth_limit=None) -> "Single":
+        """The entry for one evaluation at a time from Python under the partition ``ind_u``,
+        ``dep_u`` (p and m indices of speeds): an object whose ``forward_dynamics(t, q, u, τ)``
+        gives ``(q̇, u̇)`` (n,) (eq. 20) and ``inverse_dynamics(t, q, u, u̇)`` gives ``τ`` (k,) (eq.
+        19; BᵀQ's condition limit ``cond_limit``, the partition's ``growth_limit``, default the
+        same), each bit for bit the batched call's for one sample and raising
+        :class:`~loopdyn.SingularConfigurationError` where that fails.  A C extension module
+        (``call.c``, 0.2-0.4 µs over the evaluation on the 2RSS+PPaP) where Python's headers are
+        installed, else the same calls through ctypes (:class:`Single`)."""
+        ind, dep = self._split(ind_u, dep_u)
+        growth_limit = float(cond_limit if growth_limit is None else growth_limit)
+        ext = extension()
+        if ext is None:
+            return Single(self, ind, dep, growth_limit, float(cond_limit))
+        fn = lambda name: ctypes.cast(getattr(self.lib, name), ctypes.c_void_p).value   # noqa: E731
+        self.lib.ld_work_size.restype, self.lib.ld_work_size.argtypes = ctypes.c_size_t, [ctypes.c_int]
+        return ext.Single(self, fn("ld_forward_dynamics_1"), fn("ld_inverse_dynamics_1") if self.k == self.p else 0,
+                          self.params, self.n, self.k, ind[:self.p].tolist(), dep[:self.m].tolist(), growth_limit,
+                          float(cond_limit), self.lib.ld_work_size(0), self.lib.ld_work_size(1), _failed)
+
     def inverse_dynamics(self, t, q, u, ud, ind_u, dep_u, cond_limit, growth_limit=None, threads=None):
         """``(code, τ (N, k), cond (N,), first bad sample, growth (N,), sign (N,))`` over N samples
         (eq. 19): cond the 1-norm condition of BᵀQ (limit ``cond_limit``), growth the partition's
@@ -320,3 +563,34 @@ class Library:
                 ctx.act_dep[:self.m] = np.setdiff1d(np.arange(self.n), act).tolist()
             for name, g in (("kp", kp), ("kd", kd)):
                 getattr(ctx, name)[:self.k] = self._rows(name, g, (1, self.k))[0].tolist()
+
+
+def _failed(entry, code, t, q, cond):
+    """Raise the error of a failed evaluation of :meth:`Library.single` (runtime codes, :data:`CODES`)."""
+    what = {"forward_dynamics": "the partition's Ĵ or the reduced mass matrix BᵀMB (eq. 20)",
+            "inverse_dynamics": "the partition's Ĵ" if CODES[code] == "singular" else "BᵀQ or the partition's Ĵ (eq. 19)"}
+    raise SingularConfigurationError(what[entry], float("inf") if CODES[code] == "singular" else cond, q=q, t=t)
+
+
+class Single:
+    """:meth:`Library.single` through ctypes: the batched calls for one sample (where the extension
+    module cannot be built)."""
+
+    def __init__(self, lib, ind, dep, growth_limit, cond_limit):
+        self.lib, self.ind, self.dep, self.limits = lib, ind, dep, (growth_limit, cond_limit)
+
+    def forward_dynamics(self, t, q, u, tau):
+        code, qd, ud, _ = self.lib.forward_dynamics([t], q, u, tau, self.ind, self.dep, threads=1)
+        if code != "ok":
+            _failed("forward_dynamics", _NUMBERS[code], t, q, 0.0)
+        return qd[0], ud[0]
+
+    def inverse_dynamics(self, t, q, u, ud):
+        code, tau, cond = self.lib.inverse_dynamics([t], q, u, ud, self.ind, self.dep, self.limits[1], self.limits[0],
+                                                    threads=1)[:3]
+        if code != "ok":
+            _failed("inverse_dynamics", _NUMBERS[code], t, q, cond[0])
+        return tau[0]
+
+
+_NUMBERS = {v: k for k, v in CODES.items()}
