@@ -27,21 +27,22 @@ LD_KERNEL static LD_INLINE int R(lu)(int n, real *a, int *piv)
     return LD_OK;
 }
 
-/* Solve with the factors of lu() for nrhs right-hand sides stored row-major in b (n x nrhs). */
-LD_KERNEL static LD_INLINE void R(lu_solve)(int n, const real *a, const int *piv, real *b, int nrhs)
+/* Solve with the factors of lu() for nrhs right-hand sides stored row-major in b (n x nrhs, row
+ * stride ldb >= nrhs). */
+LD_KERNEL static LD_INLINE void R(lu_solve)(int n, const real *a, const int *piv, real *b, int nrhs, int ldb)
 {
     for (int k = 0; k < n; k++)
         if (piv[k] != k)
-            for (int j = 0; j < nrhs; j++) { real s = b[k * nrhs + j]; b[k * nrhs + j] = b[piv[k] * nrhs + j]; b[piv[k] * nrhs + j] = s; }
+            for (int j = 0; j < nrhs; j++) { real s = b[k * ldb + j]; b[k * ldb + j] = b[piv[k] * ldb + j]; b[piv[k] * ldb + j] = s; }
     for (int i = 1; i < n; i++)
         for (int k = 0; k < i; k++)
             if (a[i * n + k] != 0.0)
-                for (int j = 0; j < nrhs; j++) b[i * nrhs + j] -= a[i * n + k] * b[k * nrhs + j];
+                for (int j = 0; j < nrhs; j++) b[i * ldb + j] -= a[i * n + k] * b[k * ldb + j];
     for (int i = n - 1; i >= 0; i--) {
         for (int k = i + 1; k < n; k++)
             if (a[i * n + k] != 0.0)
-                for (int j = 0; j < nrhs; j++) b[i * nrhs + j] -= a[i * n + k] * b[k * nrhs + j];
-        for (int j = 0; j < nrhs; j++) b[i * nrhs + j] /= a[i * n + i];
+                for (int j = 0; j < nrhs; j++) b[i * ldb + j] -= a[i * n + k] * b[k * ldb + j];
+        for (int j = 0; j < nrhs; j++) b[i * ldb + j] /= a[i * n + i];
     }
 }
 
@@ -55,7 +56,7 @@ static int R(lu_stacked)(real *a, int *piv) { return R(lu)(LD_N, a, piv); }
 #if defined(__GNUC__)
 __attribute__((noinline))
 #endif
-static void R(lu_solve_stacked)(const real *a, const int *piv, real *b) { R(lu_solve)(LD_N, a, piv, b, 1); }
+static void R(lu_solve_stacked)(const real *a, const int *piv, real *b) { R(lu_solve)(LD_N, a, piv, b, 1, 1); }
 #endif
 
 /* The larger of big and |v|, a NaN kept once seen (a bare `>` never takes one): the finiteness
@@ -359,12 +360,13 @@ LD_MAYBE_UNUSED static void R(factor_solve)(const R(ld_factor_t) *F, real *b)
     R(band_solve)(F, y, 1, 1);
     R(band_unpermute)(F, y, 1, b);
 #else
-    R(lu_solve)(F->n, F->lu, F->piv, b, 1);
+    R(lu_solve)(F->n, F->lu, F->piv, b, 1, 1);
 #endif
 }
 
 /* X = Ĵ⁻¹ [-A_ind | -w] for a rows x LD_N matrix A (J or ∂f/∂q) split by ind/dep: the
- * dependent rows of B and d in eq. (12).  X is rows x (nind + 1); w may be NULL; pat: A's
+ * dependent rows of B and d in eq. (12).  X is rows x (nind + 1); w may be NULL (X's last column
+ * is then 0, not solved for: the inverse dynamics, the batched RHS, the growth proxy); pat: A's
  * nonzeros (LD_PATTERN: read on the sparse path only).
  * *growth = max |X[:, :nind]|, which grows like 1/σ_min(Ĵ): the cheap conditioning proxy.
  * The factors of Ĵ are left in *f. */
@@ -384,7 +386,7 @@ LD_KERNEL static int R(eliminate)(const ld_pattern_t *pat, int rows, const real 
         X[i * cols + nind] = w ? -sc * w[i] : 0.0;
     }
     if (R(lu)(rows, f->lu, f->piv) || R(degenerate)(rows, f->lu, rows + 1, 0)) return LD_SINGULAR;
-    R(lu_solve)(rows, f->lu, f->piv, X, cols);
+    R(lu_solve)(rows, f->lu, f->piv, X, w ? cols : nind, cols);     /* without w its column stays 0 */
     if (growth) {
         real big = 0.0;
         for (int i = 0; i < rows; i++) for (int j = 0; j < nind; j++) big = R(keep_max)(big, X[i * cols + j]);
@@ -478,7 +480,7 @@ static int R(accelerations_null)(R(ld_work_t) *work, const real *q, const real *
     }
     R(project)(B, MB, LD_P, LD_P, f, A, ud);          /* BᵀMB into A, Bᵀ(...) into ud[:LD_P] */
     if (R(lu)(LD_P, A, work->acc.piv)) return LD_SINGULAR;
-    R(lu_solve)(LD_P, A, work->acc.piv, ud, 1);
+    R(lu_solve)(LD_P, A, work->acc.piv, ud, 1, 1);
     for (int c = 0; c < LD_P; c++) f[c] = ud[c];
     for (int i = 0; i < LD_N; i++) {
         real v = d[i];
@@ -569,7 +571,7 @@ static int R(newton)(R(ld_work_t) *work, real *q, real t, const int *dep_q, real
         for (int s = 0; s < LD_MH; s++) q[dep_q[F->plan.order[s]]] -= f[s];
 #else
         if (R(lu)(LD_MH, A, piv)) return LD_NEWTON;
-        R(lu_solve)(LD_MH, A, piv, f, 1);
+        R(lu_solve)(LD_MH, A, piv, f, 1, 1);
         for (int j = 0; j < LD_MH; j++) q[dep_q[j]] -= f[j];
 #endif
         const real size = R(max_abs)(LD_MH, f);

@@ -149,9 +149,9 @@ static int inverse_dynamics(ld_id_work_t *w, int N, const double *t, const doubl
         /* the sign of det BᵀQ too: whatever the partition, a type II position crossed between
          * samples flips it (BᵀQ loses rank where the inputs cannot move the mechanism) */
         sign_out[s] *= lu_sign(LD_P, A, piv);
-        lu_solve(LD_P, A, piv, tau + s * SZ(LD_K), 1);
+        lu_solve(LD_P, A, piv, tau + s * SZ(LD_K), 1, 1);
         for (int i = 0; i < LD_P * LD_P; i++) Ainv[i] = (i % (LD_P + 1)) == 0 ? 1.0 : 0.0;
-        lu_solve(LD_P, A, piv, Ainv, LD_P);
+        lu_solve(LD_P, A, piv, Ainv, LD_P, LD_P);
         cond[s] = norm_a * norm1(LD_P, Ainv);
         if (!(cond[s] < cond_limit)) return LD_CONDITION;
         if (!isfinite(max_abs(LD_K, tau + s * SZ(LD_K)))) return LD_SINGULAR;   /* a NaN or inf in u, u̇ */
@@ -402,7 +402,7 @@ static int computed_torque(struct ld_law_work *w, double t, const double *q, con
     mv(LD_PATTERN(M), w->M, ud, w->h, r);
     project(w->B, w->Q, LD_P, SZ(LD_K), r, w->A, tau);
     if (lu(LD_P, w->A, w->piv)) return LD_SINGULAR;
-    lu_solve(LD_P, w->A, w->piv, tau, 1);
+    lu_solve(LD_P, w->A, w->piv, tau, 1, 1);
     return isfinite(max_abs(LD_P, tau)) ? LD_OK : LD_SINGULAR;
 }
 
