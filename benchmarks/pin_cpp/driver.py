@@ -21,8 +21,7 @@ import numpy as np
 SOURCE = Path(__file__).resolve().parent / "closed_loop.cpp"
 DEFINES = ["PINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION", "BOOST_MPL_LIMIT_LIST_SIZE=30", "BOOST_MPL_LIMIT_VECTOR_SIZE=30",
            "BOOST_MPL_CFG_NO_PREPROCESSED_HEADERS", "BOOST_FUSION_INVOKE_MAX_ARITY=12", "NDEBUG"]
-# the peer at its strongest on this machine: its own instruction set (loopdyn builds portable code, -mtune=native)
-FLAGS = ["-O3", "-march=native", "-std=c++17", "-Wno-deprecated-declarations"]
+FLAGS = ["-O3", "-std=c++17", "-Wno-deprecated-declarations"]
 
 
 def cache_dir() -> Path:

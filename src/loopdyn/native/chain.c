@@ -59,19 +59,17 @@ __attribute__((noinline))
 static void R(lu_solve_stacked)(const real *a, const int *piv, real *b) { R(lu_solve)(LD_N, a, piv, b, 1, 1); }
 #endif
 
-/* The larger of big and |v|, a NaN kept once seen (a bare `>` never takes one): the finiteness
- * checks below see a NaN made anywhere upstream, not only an inf. */
-static inline real R(keep_max)(real big, real v)
-{
-    v = fabs(v);
-    return (v > big || v != v) ? v : big;
-}
-
+/* max |x|, or NaN if x holds one: a bare `>` never takes a NaN, and the finiteness checks below
+ * must see one made anywhere upstream, not only an inf (the flag keeps the loop branch-free). */
 static real R(max_abs)(int n, const real *x)
 {
     real big = 0.0;
-    for (int i = 0; i < n; i++) big = R(keep_max)(big, x[i]);
-    return big;
+    int nan = 0;
+    for (int i = 0; i < n; i++) {
+        big = fabs(x[i]) > big ? fabs(x[i]) : big;
+        nan |= x[i] != x[i];
+    }
+    return nan ? (real)NAN : big;
 }
 
 /* Whether a factored Ĵ (its row-scaled U's diagonal |u_kk|, given as d[k * step] or, with inverse,
@@ -246,8 +244,8 @@ static void R(band_fill)(R(ld_factor_t) *f, const ld_pattern_t *pat, int rows, c
     memset(f->band, 0, sizeof(real) * rows * P->ld);
     for (int i = 0; i < rows; i++) {
         real big = 0.0;
-        for (int e = pat->ptr[i]; e < pat->ptr[i + 1]; e++)       /* as max_abs(), NaN and all */
-            big = R(keep_max)(big, A[i * LD_N + pat->col[e]]);
+        for (int e = pat->ptr[i]; e < pat->ptr[i + 1]; e++)       /* a NaN passes into the band, then X */
+            big = fabs(A[i * LD_N + pat->col[e]]) > big ? fabs(A[i * LD_N + pat->col[e]]) : big;
         const real sc = f->sc[i] = big > 0.0 ? 1.0 / big : 1.0;
         for (int e = pat->ptr[i]; e < pat->ptr[i + 1]; e++)
             if (P->to[e] >= 0) f->band[P->to[e]] = sc * A[i * LD_N + pat->col[e]];
@@ -340,13 +338,11 @@ static int R(eliminate_banded)(const ld_pattern_t *pat, int rows, const real *A,
     if (R(band_lu)(f) || R(degenerate)(rows, f->dinv, 1, 1)) return LD_SINGULAR;
     R(band_solve)(f, Y, w ? cols : nind, cols);
     R(band_unpermute)(f, Y, cols, X);
-    real big = 0.0, all = 0.0;
-    for (int i = 0; i < rows; i++) {
-        for (int j = 0; j < nind; j++) big = R(keep_max)(big, X[i * cols + j]);
-        all = R(keep_max)(all, X[i * cols + nind]);
-    }
+    real big = 0.0;
+    for (int i = 0; i < rows; i++)
+        for (int j = 0; j < nind; j++) big = fabs(X[i * cols + j]) > big ? fabs(X[i * cols + j]) : big;
     if (growth) *growth = big;
-    return isfinite(big) && isfinite(all) ? LD_OK : LD_SINGULAR;
+    return isfinite(R(max_abs)(rows * cols, X)) ? LD_OK : LD_SINGULAR;     /* NaN and inf alike */
 }
 #endif
 
@@ -389,7 +385,7 @@ LD_KERNEL static int R(eliminate)(const ld_pattern_t *pat, int rows, const real 
     R(lu_solve)(rows, f->lu, f->piv, X, w ? cols : nind, cols);     /* without w its column stays 0 */
     if (growth) {
         real big = 0.0;
-        for (int i = 0; i < rows; i++) for (int j = 0; j < nind; j++) big = R(keep_max)(big, X[i * cols + j]);
+        for (int i = 0; i < rows; i++) for (int j = 0; j < nind; j++) big = fabs(X[i * cols + j]) > big ? fabs(X[i * cols + j]) : big;
         *growth = big;
     }
     return isfinite(R(max_abs)(rows * cols, X)) ? LD_OK : LD_SINGULAR;
