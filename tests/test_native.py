@@ -431,10 +431,11 @@ def test_no_early_compile_on_a_busy_machine_or_a_large_model(tmp_path, monkeypat
     from loopdyn.native import library
     monkeypatch.setenv("LOOPDYN_CACHE", str(tmp_path))
     monkeypatch.setattr(library.os, "getloadavg", lambda: (float(library.cores()),) * 3)
-    assert library.prepare(11, 8, 8, 3) is None
+    assert library.prepare(11, 8, 8, 3, 60) is None
     monkeypatch.setattr(library.os, "getloadavg", lambda: (0.0,) * 3)
-    assert library.prepare(library.SPARSE_MIN_N, 8, 8, 3) is None
-    unit = library.prepare(11, 8, 8, 3)
+    assert library.prepare(library.SPARSE_MIN_N, 8, 8, 3) is None        # J's nonzeros not given
+    assert library.prepare(11, 8, 8, 3, 25) is None                      # J 28 % nonzero: sparse
+    unit = library.prepare(11, 8, 8, 3, 60)                              # J 68 %: the dense path
     assert isinstance(unit, library._Unit)
     with library._PENDING_LOCK:
         library._PENDING.pop(unit.target)

@@ -43,8 +43,8 @@ def _batched(lib, ind, states):
 @pytest.mark.parametrize("example", ["rss_ppap", "five_bar", "n_four_bar", "stewart_gough"])
 def test_single_calls_equal_the_batched_calls_bit_for_bit(rss, example):
     """``forward_dynamics`` and ``inverse_dynamics`` of the extension module give, state by state,
-    exactly the batched call's numbers (the same C functions; the N = 10 four-bar and the
-    Stewart-Gough platform on the sparse path, whose work arrays are zeroed once), which eq. (20)
+    exactly the batched call's numbers (the same C functions; all but the five-bar on the sparse
+    path, whose work arrays are zeroed once), which eq. (20)
     and its inverse check: u̇ against the NumPy path to 1e-12, τ back from u̇ to 1e-9."""
     if example == "rss_ppap":
         model, ind, states = rss
@@ -68,7 +68,7 @@ def test_single_calls_equal_the_batched_calls_bit_for_bit(rss, example):
         if tau_back is not None:
             assert np.array_equal(single.inverse_dynamics(t[s], q, u, ud[s]), tau_back[s])
             assert np.abs(tau_back[s] - tau).max() <= 1e-9 * max(1.0, np.abs(tau).max())
-    assert (model.n > 16) == ("#define LD_SPARSE 1" in model.c_source)          # the paths meant
+    assert (example != "five_bar") == ("#define LD_SPARSE 1" in model.c_source)    # the paths meant
 
 
 def test_single_checks_its_arguments(rss):

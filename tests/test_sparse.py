@@ -21,7 +21,7 @@ from loopdyn import control
 from loopdyn.cache import cached_model
 from loopdyn.io.export_c import export_c
 from loopdyn.native.library import Library, build, compiler, native
-from loopdyn.solve.partition import choose_independent, complement
+from loopdyn.solve.partition import choose_independent, complement, default_independent
 from test_control import designed_error
 from test_export_c import FAST, _c, _numpy_eq19_20
 from test_validation import FOUR_BAR, four_bar_b0, simulate_four_bar
@@ -64,10 +64,18 @@ def states(model, ind, rng, count, spread=0.3):
 
 
 def test_the_path_is_chosen_by_size_and_sparsity():
-    """Large loop-structured models take the sparse path, the small ones keep the dense one."""
-    for mech, sparse in [(ld.examples.n_four_bar(10), True), (ld.examples.n_four_bar(5), False),
-                         (ld.examples.rss_ppap(), False), (ld.examples.five_bar(), False)]:
-        assert ("#define LD_SPARSE 1" in cached_model(mech)[0].c_source) == sparse, mech.name
+    """Loop-structured models with sparse J and M take the sparse path, the small or dense ones
+    keep the dense one; the derivation's estimate of J's nonzeros (which decides whether the
+    runtime compiles early) is the count of the compiled pattern."""
+    for mech, sparse in [(ld.examples.n_four_bar(10), True), (ld.examples.n_four_bar(5), True),
+                         (ld.examples.n_four_bar(3), False), (ld.examples.rss_ppap(), True),
+                         (ld.examples.delta(), True), (ld.examples.rrr3(), False), (ld.examples.five_bar(), False)]:
+        model = cached_model(mech)[0]
+        assert ("#define LD_SPARSE 1" in model.c_source) == sparse, mech.name
+        seen = []
+        ld.derive(mech, dimensions=lambda *dims: seen.append(dims))
+        nnz = model.c_source.split("static const int ld_J_ptr[")[1].split("}")[0].rsplit(",", 1)[-1]
+        assert seen[0][:2] == (model.n, model.m) and seen[0][4] == int(nnz), mech.name
 
 
 @pytest.mark.parametrize("which", ["chosen", "middle crank"])
@@ -120,6 +128,69 @@ def test_near_the_flat_position(paths):
         ids = sparse.inverse_dynamics([0.0], q, u, fd[2], ind, dep, 1e12)
         idd = dense.inverse_dynamics([0.0], q, u, fd[2], ind, dep, 1e12)
         assert rel(ids[1], idd[1]) < TOL and np.array_equal(ids[5], idd[5]), eps
+
+
+def _extended_ud(model, q, u, tau):
+    """u̇ of eq. (20) from the groups in extended precision (long double) and the KKT system
+    [[M, Jᵀ], [J, 0]] solved by Gaussian elimination with partial pivoting in that precision: a
+    reference independent of both compiled paths."""
+    M, h, Q, J, bias = model.extended("dynamics", q, u)[:5]
+    n, m = model.n, len(J)
+    K = np.zeros((n + m, n + m), dtype=np.longdouble)
+    K[:n, :n], K[:n, n:], K[n:, :n] = M, J.T, J
+    b = np.concatenate([Q @ np.asarray(tau, dtype=np.longdouble) - h, -bias])
+    for k in range(n + m):
+        p = k + int(np.argmax(np.abs(K[k:, k])))
+        K[[k, p]], b[[k, p]] = K[[p, k]], b[[p, k]]
+        lk = K[k + 1:, k] / K[k, k]
+        K[k + 1:] -= np.outer(lk, K[k])
+        b[k + 1:] -= lk * b[k]
+    x = np.zeros(n + m, dtype=np.longdouble)
+    for i in range(n + m - 1, -1, -1):
+        x[i] = (b[i] - K[i, i + 1:] @ x[i + 1:]) / K[i, i]
+    return x[:n]
+
+
+def test_near_singular_positions_against_extended_precision():
+    """The 2RSS+PPaP (the sparse path) toward the edge of its workspace along rays of its
+    actuated coordinates, where Ĵ becomes singular (growth 1e4 … 1e9): u̇ of both paths against
+    the extended-precision reference, within ε · growth (the state's own rounding, amplified).
+    The null-space form alone lost digits as growth² (5e-7 … 1.6e-5 relative at growth 1e7 …
+    1e8, 60-600 times that bound); refined it measured within 8e-4 of the bound (a floor of 1e-14
+    beside), the dense path's stacked LU within 1.5e-3."""
+    model = cached_model(ld.examples.rss_ppap())[0]
+    sparse, dense = native(model), native(with_path(model, False))
+    assert "#define LD_SPARSE 1" in model.c_source
+    q0 = ld.assemble(model)
+    ind = default_independent(model, q0, 0.0)
+    dep = complement(model.n, ind)
+    rng = np.random.default_rng(5)
+    growths = []
+    for _ in range(3):
+        d = rng.normal(size=len(ind))
+        d /= np.linalg.norm(d)
+        lo, hi, q = 0.0, 3.0, q0.copy()
+        for _ in range(52):                     # bisect to where assembly stops
+            mid, guess = 0.5 * (lo + hi), q.copy()
+            guess[ind] = q0[ind] + mid * d
+            try:
+                q, lo = ld.assemble(model, guess, fixed=ind), mid
+            except ld.AssemblyError:
+                hi = mid
+                continue
+            u = np.linalg.svd(model.velocity(q)[0])[2][-len(ind):].T @ rng.normal(size=len(ind))
+            tau = rng.normal(size=model.k)
+            out = [lib.forward_dynamics([0.0], q[None], u[None], tau[None], ind, dep) for lib in (sparse, dense)]
+            growth = sparse.inverse_dynamics([0.0], q[None], u[None], out[0][2], ind, dep, 1e16)[4][0]
+            if not 1e4 < growth < 1e9:
+                continue
+            assert out[0][0] == out[1][0] == "ok"
+            ref = _extended_ud(model, q, u, tau)
+            err = [float(np.abs(ud[0] - ref).max() / np.abs(ref).max()) for _, _, ud, _ in out]
+            bound = 1e-14 + np.finfo(float).eps * growth                     # the rounding of q and J amplified
+            assert err[1] < bound and err[0] < 1e-14 + 2e-3 * (bound - 1e-14), (growth, err)
+            growths.append(growth)
+    assert len(growths) >= 10 and max(growths) > 1e7
 
 
 def test_inverse_kinematics_equals_the_dense_path(paths):

@@ -185,7 +185,7 @@ typedef struct {
         int piv[LD_N];
         R(ld_factor_t) F;
 #if LD_SPARSE
-        real d[LD_N], Md[LD_N], MB[SZ(LD_N * LD_P)], r[SZ(LD_M)];
+        real d[LD_N], Md[LD_N], MB[SZ(LD_N * LD_P)], r[SZ(LD_M)], res[LD_N], rho[SZ(LD_M)], du[LD_N];
 #endif
     } acc;                                   /* accelerations() */
     struct {
@@ -442,46 +442,74 @@ static void R(mv)(const ld_pattern_t *pat, const real *A, const real *x, const r
 }
 
 #if LD_SPARSE
-/* accelerations() on the sparse path, eq. (20) in null-space form: u̇ = B a + d̄ with d̄_dep =
- * -Ĵ⁻¹(J̇u + ẇ), d̄_ind = 0 (a particular solution of the constraint rows), and the p x p system
- * (BᵀMB) a = Bᵀ(Qτ - h - M d̄) the stacked one reduces to: the same solution in O(n p²) past the
- * groups, with M read by its pattern.  F: the factors of Ĵ that B was made from (NULL with B). */
+#define LD_REFINE 3           /* refinement steps at most (accelerations_null) ... */
+#define LD_REFINE_ABOVE 4.0   /* ... where the growth proxy is beyond this (a rounding-level gain below) */
+/* u̇ = B a + d̄ solving the stacked system [BᵀM; J] u̇ = [Bᵀ f; ρ] in null-space form: d̄_dep = Ĵ⁻¹ρ,
+ * d̄_ind = 0 (a particular solution of the constraint rows) and (BᵀMB) a = Bᵀ(f - M d̄), BᵀMB
+ * factored in work->acc.A.  F: the factors of Ĵ that B was made from. */
+static void R(null_solve)(R(ld_work_t) *work, const R(ld_factor_t) *F, const real *B, const int *ind_u,
+                          const int *dep_u, const real *f, const real *rho, real *ud)
+{
+    real *restrict d = work->acc.d, *restrict g = work->acc.Md, *restrict r = work->acc.r, a[SZ(LD_P)];
+    for (int i = 0; i < LD_M; i++) r[i] = rho[i];
+    R(factor_solve)(F, r);
+    for (int j = 0; j < LD_P; j++) d[ind_u[j]] = 0.0;
+    for (int i = 0; i < LD_M; i++) d[dep_u[i]] = r[i];
+    R(mv)(LD_PATTERN(M), work->acc.M, d, NULL, g);
+    for (int i = 0; i < LD_N; i++) g[i] = f[i] - g[i];
+    R(project)(B, NULL, 0, 0, g, NULL, a);
+    R(lu_solve)(LD_P, work->acc.A, work->acc.piv, a, 1, 1);
+    for (int i = 0; i < LD_N; i++) {
+        real v = d[i];
+        for (int c = 0; c < LD_P; c++) v += B[i * LD_P + c] * a[c];
+        ud[i] = v;
+    }
+}
+
+/* accelerations() on the sparse path: eq. (20) by null_solve(), in O(n p²) past the groups with M
+ * read by its pattern, then refined on the stacked system's residual where B's growth g is beyond
+ * LD_REFINE_ABOVE: the null-space form's error grows like g² near a singular position (through
+ * BᵀMB), the stacked LU's like g (the 2RSS+PPaP at g = 1e8: 1.6e-5 relative unrefined, 2e-12
+ * refined, the dense path's stacked LU 1e-11).  F: the factors of Ĵ that B was made from, g its
+ * growth (both ignored when B is NULL: made here). */
 static int R(accelerations_null)(R(ld_work_t) *work, const real *q, const real *u, real t, const real *tau,
                                  const int *ind_u, const int *dep_u, const real *B, const R(ld_factor_t) *F,
-                                 real *qd, real *ud)
+                                 real g, real *qd, real *ud)
 {
     real *restrict M = work->acc.M, *restrict h = work->acc.h, *restrict Q = work->acc.Q, *restrict J = work->acc.J;
     real *restrict bias = work->acc.bias, *restrict V = work->acc.V, *restrict wk = work->acc.wk;
     real *restrict X = work->acc.X, *restrict Bs = work->acc.B, *restrict A = work->acc.A, *restrict f = work->acc.f;
-    real *restrict d = work->acc.d, *restrict Md = work->acc.Md, *restrict MB = work->acc.MB, *restrict r = work->acc.r;
-    const ld_pattern_t *pm = LD_PATTERN(M);
+    real *restrict MB = work->acc.MB, *restrict res = work->acc.res, *restrict rho = work->acc.rho;
+    real *restrict du = work->acc.du, scratch[SZ(LD_P)];
+    const ld_pattern_t *pm = LD_PATTERN(M), *pj = LD_PATTERN(J);
     R(ld_dynamics)(q, u, t, work->p, M, h, Q, J, bias, V, wk);
-    for (int j = 0; j < LD_P; j++) d[ind_u[j]] = 0.0;
-    if (!B) {          /* B and d̄ from one solve: X = Ĵ⁻¹[-J_ind | -(J̇u + ẇ)] */
-        if (R(eliminate)(LD_PATTERN(J), LD_M, J, bias, ind_u, dep_u, X, NULL, &work->acc.F)) return LD_SINGULAR;
-        R(spread)(X, ind_u, dep_u, Bs, d);
-        B = Bs;
-    } else {
-        for (int i = 0; i < LD_M; i++) r[i] = -bias[i];
-        R(factor_solve)(F, r);
-        for (int i = 0; i < LD_M; i++) d[dep_u[i]] = r[i];
+    if (!B) {
+        if (R(eliminate)(pj, LD_M, J, NULL, ind_u, dep_u, X, &g, &work->acc.F)) return LD_SINGULAR;
+        R(spread)(X, ind_u, dep_u, Bs, NULL);
+        B = Bs, F = &work->acc.F;
     }
-    R(mv)(pm, M, d, NULL, Md);
     for (int i = 0; i < LD_N; i++) {
-        f[i] = -h[i] - Md[i];
+        f[i] = -h[i];
         for (int j = 0; j < LD_K; j++) f[i] += Q[i * SZ(LD_K) + j] * tau[j];
         for (int c = 0; c < LD_P; c++) MB[i * LD_P + c] = 0.0;
         for (int e = pm->ptr[i]; e < pm->ptr[i + 1]; e++)
             for (int c = 0; c < LD_P; c++) MB[i * LD_P + c] += M[i * LD_N + pm->col[e]] * B[pm->col[e] * LD_P + c];
     }
-    R(project)(B, MB, LD_P, LD_P, f, A, ud);          /* BᵀMB into A, Bᵀ(...) into ud[:LD_P] */
+    R(project)(B, MB, LD_P, LD_P, f, A, scratch);          /* BᵀMB into A */
     if (R(lu)(LD_P, A, work->acc.piv)) return LD_SINGULAR;
-    R(lu_solve)(LD_P, A, work->acc.piv, ud, 1, 1);
-    for (int c = 0; c < LD_P; c++) f[c] = ud[c];
-    for (int i = 0; i < LD_N; i++) {
-        real v = d[i];
-        for (int c = 0; c < LD_P; c++) v += B[i * LD_P + c] * f[c];
-        ud[i] = v;
+    for (int i = 0; i < LD_M; i++) rho[i] = -bias[i];
+    R(null_solve)(work, F, B, ind_u, dep_u, f, rho, ud);
+    for (int it = 0; it < (g > LD_REFINE_ABOVE ? LD_REFINE : 0); it++) {
+        R(mv)(pm, M, ud, NULL, res);                       /* the residual [f - M u̇; -bias - J u̇] */
+        for (int i = 0; i < LD_N; i++) res[i] = f[i] - res[i];
+        for (int i = 0; i < LD_M; i++) {
+            real s = -bias[i];
+            for (int e = pj->ptr[i]; e < pj->ptr[i + 1]; e++) s -= J[i * LD_N + pj->col[e]] * ud[pj->col[e]];
+            rho[i] = s;
+        }
+        R(null_solve)(work, F, B, ind_u, dep_u, res, rho, du);
+        for (int i = 0; i < LD_N; i++) ud[i] += du[i];
+        if (!(R(max_abs)(LD_N, du) > 16 * REAL_EPSILON * R(max_abs)(LD_N, ud))) break;   /* at rounding */
     }
     R(mv)(LD_PATTERN(V), V, u, wk, qd);
     return isfinite(R(max_abs)(LD_N, ud)) ? LD_OK : LD_SINGULAR;
@@ -490,15 +518,15 @@ static int R(accelerations_null)(R(ld_work_t) *work, const real *q, const real *
 
 /* u̇ from the stacked system [BᵀM; J] u̇ = [Bᵀ(Qτ - h); -(J̇u + ẇ)] (eq. 20), and q̇ = V u + wk.
  * B (LD_N x LD_P) of the partition ind_u/dep_u at the state, or NULL to form it here; F the
- * factors of Ĵ B was made from (read on the sparse path only). */
+ * factors of Ĵ B was made from and g its growth proxy (read on the sparse path only). */
 static int R(accelerations)(R(ld_work_t) *work, const real *q, const real *u, real t, const real *tau,
-                            const int *ind_u, const int *dep_u, const real *B, const R(ld_factor_t) *F, real *qd,
-                            real *ud)
+                            const int *ind_u, const int *dep_u, const real *B, const R(ld_factor_t) *F, real g,
+                            real *qd, real *ud)
 {
 #if LD_SPARSE
-    return R(accelerations_null)(work, q, u, t, tau, ind_u, dep_u, B, F, qd, ud);
+    return R(accelerations_null)(work, q, u, t, tau, ind_u, dep_u, B, F, g, qd, ud);
 #else
-    (void)F;
+    (void)F, (void)g;
     real *restrict M = work->acc.M, *restrict h = work->acc.h, *restrict Q = work->acc.Q, *restrict J = work->acc.J;
     real *restrict bias = work->acc.bias;
     real *restrict V = work->acc.V, *restrict wk = work->acc.wk, *restrict X = work->acc.X;
@@ -621,7 +649,7 @@ static int R(evaluate)(const ld_rhs_t *c, R(ld_work_t) *work, real t, const real
         if (ld_inputs(c, work->law, (double)t, qs, us, taus)) return LD_SINGULAR;
         for (int j = 0; j < LD_K; j++) tau[j] = taus[j];
     }
-    if (R(accelerations)(work, q, u, t, tau, c->ind_u, c->dep_u, B, F, qd, ud)) return LD_SINGULAR;
+    if (R(accelerations)(work, q, u, t, tau, c->ind_u, c->dep_u, B, F, g, qd, ud)) return LD_SINGULAR;
     *growth = (double)g;
     for (int j = 0; j < LD_NQ; j++) dy[j] = qd[c->ind_q[j]];
     for (int j = 0; j < LD_P; j++) dy[LD_NQ + j] = ud[c->ind_u[j]];

@@ -122,19 +122,27 @@ def patterns(g) -> dict:
 _PATTERNS = {"J": (("velocity", 0), ("dynamics", 3)), "Phi": (("position", 1),), "M": (("dynamics", 0),),
              "V": (("velocity", 2), ("dynamics", 5))}
 # The sparse path is chosen from this many coordinates on, where J and M are at most this dense.
-# On the N four-bar it is faster from n = 7 on (N = 5, n = 11: RHS 1.04 against 1.47 µs, ID 0.90
-# against 0.93 µs; benchmarks/README.md), but the established models below 16 coordinates (the
-# 2RSS+PPaP, the Delta) keep the dense path and its numbers bit for bit.
-SPARSE_MIN_N = 16
+# Measured in one process, interleaved, one thread (sparse / dense): 2RSS+PPaP (n = 11, J 28 %,
+# M 15 % nonzero) ID 0.87, IK 0.81, RHS along its motion 0.74, 1 s of simulation 0.80; the Delta
+# (n = 12, J 30 %) 0.94-1.00 and 1 s of simulation 0.86; the five-bar (J 50 %) and the 3-RRR
+# (44 %) stay dense, where the sparse path is slower for ID (1.22, 1.06).  On the N four-bar it is
+# faster from n = 7 on.  The two paths agree to rounding (tests/test_sparse.py); near a singular
+# position the sparse one is the more accurate (its refinement step, chain.c).
+SPARSE_MIN_N = 7
 SPARSE_MAX_DENSITY = 0.3
+
+
+def sparse_shape(n: int, m: int, nnz_J: int, nnz_M: int | None = None) -> bool:
+    """Whether a model of n coordinates and m constraint rows takes the sparse path, J holding
+    ``nnz_J`` nonzeros and M ``nnz_M`` (None: not known yet, only J decides)."""
+    return (n >= SPARSE_MIN_N and m > 0 and nnz_J <= SPARSE_MAX_DENSITY * m * n
+            and (nnz_M is None or nnz_M <= SPARSE_MAX_DENSITY * n * n))
 
 
 def sparse_path(model, nonzero: dict) -> bool:
     """Whether the model's source takes the sparse path: large enough, with sparse J and M
     (``nonzero``: name -> set of (row, column), see :data:`_PATTERNS`)."""
-    n, m = model.n, model.m
-    return (n >= SPARSE_MIN_N and m > 0 and len(nonzero["J"]) <= SPARSE_MAX_DENSITY * m * n
-            and len(nonzero["M"]) <= SPARSE_MAX_DENSITY * n * n)
+    return sparse_shape(model.n, model.m, len(nonzero["J"]), len(nonzero["M"]))
 
 
 def _pattern_text(name: str, rows: int, entries: set) -> str:

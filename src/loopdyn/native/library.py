@@ -30,7 +30,7 @@ import numpy as np
 
 from ..cache import cache_dir
 from ..errors import LoopdynError, SingularConfigurationError
-from .codegen import SPARSE_MIN_N, UNITS_END, runtime_of, runtime_unit
+from .codegen import SPARSE_MIN_N, UNITS_END, runtime_of, runtime_unit, sparse_shape
 from .threads import cores, thread_count
 
 # The machine's instruction scheduling, and sqrt without errno: the same arithmetic bit for bit (no
@@ -202,7 +202,8 @@ class _Unit:
             if self.job is not None:
                 self.stderr = self.job.communicate()[1]
                 if not self.job.returncode:
-                    os.replace(self.obj, self.target)
+                    with contextlib.suppress(OSError):      # its folder removed meanwhile (a cache gone)
+                        os.replace(self.obj, self.target)
                 self.job = None
                 self._clean()
         return self.target if self.target.exists() else None
@@ -241,14 +242,16 @@ def _runtime(cc, text, folder):
         return unit
 
 
-def prepare(n, m, m_h, k) -> "_Unit | None":
+def prepare(n, m, m_h, k, nnz_J=None) -> "_Unit | None":
     """Start compiling the runtime unit of a model of dimensions ``(n, m, m_h, k)`` in the
     background, unless its object is cached, so that :func:`build` finds it done or under way
     (the derivation and the code generation meanwhile run on another core).  Returns the compiler
-    at work (for :meth:`_Unit.cancel`), or None (nothing to do, no compiler, ``LOOPDYN_NATIVE=0``)."""
+    at work (for :meth:`_Unit.cancel`), or None (nothing to do, no compiler, ``LOOPDYN_NATIVE=0``,
+    or a model that may take the sparse path: ``nnz_J`` nonzeros of J, None if not known)."""
     cc = compiler()
-    if os.environ.get("LOOPDYN_NATIVE", "1") == "0" or not cc or n >= SPARSE_MIN_N or not _core_free():
-        return None            # (from SPARSE_MIN_N coordinates on, the path and its patterns are not known yet)
+    may_be_sparse = n >= SPARSE_MIN_N if nnz_J is None else sparse_shape(n, m, nnz_J)
+    if os.environ.get("LOOPDYN_NATIVE", "1") == "0" or not cc or may_be_sparse or not _core_free():
+        return None            # (the sparse path's unit holds its patterns, not known yet)
     folder = cache_dir() / "native"
     try:                       # a head start only: whatever stops it leaves the build to build()
         folder.mkdir(parents=True, exist_ok=True)

@@ -72,7 +72,7 @@ static int forward_dynamics(ld_work_t *w, int N, const double *t, const double *
 {
     for (int s = 0; s < N; s++) {
         *bad = s;
-        if (accelerations(w, q + s * LD_N, u + s * LD_N, t[s], tau + s * LD_K, ind_u, dep_u, NULL, NULL,
+        if (accelerations(w, q + s * LD_N, u + s * LD_N, t[s], tau + s * LD_K, ind_u, dep_u, NULL, NULL, 0.0,
                           qd + s * LD_N, ud + s * LD_N))
             return LD_SINGULAR;
     }
