@@ -29,8 +29,7 @@ def simulate(lib, model, span, q, u, chosen, tau, rec, opts, report, rules, law=
     opts: ``rtol, atol, max_step, cond_limit, min_step`` [s], ``max_nfev`` (all evaluations of
     the run).
     report: called with the time at each return; ``report.stop`` is where to pause next.
-    rules: ``choose(q, t) -> (ind_q, ind_u, kappa)``, ``kappa(q, t, ind_q, ind_u)``,
-    ``tolerance(q)`` (Newton's) and ``cannot_start(q, u, t, ind_u, kappa)`` -> None or
+    rules: ``choose(q, t) -> (ind_q, ind_u, kappa)``, ``tolerance(q)`` (Newton's) and ``cannot_start(q, u, t, ind_u, kappa)`` -> None or
     ``(status, message)`` for a segment that may not start.
     Returns ``(status, message, nfev (2,) [all, long double], partitions)``.
     """
@@ -59,7 +58,7 @@ def simulate(lib, model, span, q, u, chosen, tau, rec, opts, report, rules, law=
         if code == "condition":
             q, u = np.array(ctx.q_ref), np.array(ctx.u)
             best = rules.choose(q, sim.t)
-            if best[2] < rules.kappa(q, sim.t, ind_q, ind_u) / 2:
+            if best[2] < sim.growth / 2:        # the partition's own kappa there, as the loop measured it
                 nfev += (ctx.nfev, ctx.nfev_x)
                 (ind_q, ind_u, kappa), ctx = best, None
             else:

@@ -552,9 +552,10 @@ class Library:
             self.set_law(ctx, **law)
         for what, idx, count, ind, dep in (("coordinates", ind_q, self.nq, "ind_q", "dep_q"),
                                            ("speeds", ind_u, self.p, "ind_u", "dep_u")):
-            idx = self.check_indices(f"independent {what}", idx, count)[:count]
-            getattr(ctx, ind)[:count] = idx.tolist()
-            getattr(ctx, dep)[:self.n - count] = np.setdiff1d(np.arange(self.n), idx).tolist()
+            idx = self.check_indices(f"independent {what}", idx, count)[:count].tolist()
+            getattr(ctx, ind)[:count] = idx
+            chosen = set(idx)
+            getattr(ctx, dep)[:self.n - count] = [i for i in range(self.n) if i not in chosen]
         ctx.tau[:self.k] = self._inputs(tau, 1)[0, :self.k].tolist()
         ctx.q_ref[:] = self._rows("q", q, (1, self.n))[0].tolist()
         return ctx

@@ -235,9 +235,9 @@ def _choose(model, q, t, prefer=None):
     With non-holonomic rows (``m_h < m``) the two sets differ in size: ``n - m_h`` coordinates are
     integrated but only ``n - m`` speeds are independent, so a preferred set of speeds is completed
     to a set of coordinates by the best-conditioned dependent block of ``∂f/∂q``."""
-    Phi = model.position(q, t)[1]
+    Phi, J = model.position(q, t)[1], model.velocity(q, t)[0]
     if prefer is None:
-        ind_u = choose_independent(model, q, t)
+        ind_u = complement(model.n, best_dependent(J, model.m))        # choose_independent's, from this J
         ind_q = complement(model.n, best_dependent(Phi, model.m_h))
     else:
         ind_u = resolve_indices(model, prefer)
@@ -247,14 +247,19 @@ def _choose(model, q, t, prefer=None):
         rest = complement(model.n, ind_u)
         dep_q = [rest[i] for i in best_dependent(Phi[:, rest], model.m_h)] if model.m_h < model.m else rest
         ind_q = complement(model.n, dep_q)
-    return ind_q, ind_u, _kappa(model, q, t, ind_q, ind_u)
+    return ind_q, ind_u, _kappa(model, q, t, ind_q, ind_u, Phi, J)
 
 
-def _kappa(model, q, t, ind_q, ind_u) -> float:
+def _kappa(model, q, t, ind_q, ind_u, Phi=None, J=None) -> float:
     """Conditioning of a partition: the worse growth (:func:`~.partition.growth`) of the coordinate
-    and the speed partitions, the measure the compiled runtime compares with the same limit."""
-    kq = float(growth(model.position(q, t)[1], ind_q, complement(model.n, ind_q))) if model.m_h else 1.0
-    ku = float(growth(model.velocity(q, t)[0], ind_u, complement(model.n, ind_u))) if model.m else 1.0
+    and the speed partitions, the measure the compiled runtime compares with the same limit
+    (``Phi``, ``J``: ``∂f/∂q`` and ``J`` at ``q`` when already evaluated)."""
+    if model.m_h and Phi is None:
+        Phi = model.position(q, t)[1]
+    if model.m and J is None:
+        J = model.velocity(q, t)[0]
+    kq = float(growth(Phi, ind_q, complement(model.n, ind_q))) if model.m_h else 1.0
+    ku = float(growth(J, ind_u, complement(model.n, ind_u))) if model.m else 1.0
     return max(kq, ku)
 
 
@@ -517,8 +522,8 @@ def _run_python(lib, model, span, q, u, chosen, fun_tau, rec, opts, report):
 def _run_native(lib, model, span, q, u, chosen, fun_tau, rec, opts, report):
     """The compiled path (:mod:`loopdyn.native.integrate`): the same DOP853 in C, this module's
     rules at its returns."""
-    rules = SimpleNamespace(choose=partial(_choose, model), kappa=partial(_kappa, model),
-                            cannot_start=partial(_cannot_start, model), tolerance=_tolerance)
+    rules = SimpleNamespace(choose=partial(_choose, model), cannot_start=partial(_cannot_start, model),
+                            tolerance=_tolerance)
     law = opts["law"]
     tau = np.zeros(model.k) if law else fun_tau(span[0], q, u)
     status, message, *rest = integrate.simulate(lib, model, span, q, u, chosen, tau, rec, opts, report, rules, law)
