@@ -100,8 +100,9 @@ LD_MAYBE_UNUSED static real R(row_scale)(const real *row)
 #if LD_SPARSE && !defined(LD_PLAN_DEFINED)      /* once, whatever the precision */
 #define LD_PLAN_DEFINED
 /* The columns of a dependent block in the order of their first appearance down its rows, which
- * makes Ĵ of a loop-structured mechanism banded (its rows come loop by loop): kl and ku its lower
- * and upper bandwidths in that order, and Ĵ stored by rows of its band and fill (LAPACK's gbtrf
+ * makes Ĵ of a loop-structured mechanism banded (its rows come loop by loop), or of their last
+ * where that band is the cheaper (the 2RSS+PPaP: its platform's coordinates, in every loop, then
+ * come last, kl 6 -> 2): kl and ku its lower and upper bandwidths in that order, and Ĵ stored by rows of its band and fill (LAPACK's gbtrf
  * layout by rows): entry (i, j) at i * ld + j - i + kl, ld = 2 kl + ku + 1.  Made for one
  * partition at its first use and checked at each (the partition is chosen at run time): any
  * partition works, a wide band only costs more (kl = ku = rows - 1 is the dense LU). */
@@ -123,20 +124,10 @@ static int plan_fits(const ld_plan_t *P, const ld_pattern_t *pat, int rows, cons
     return !ind || !memcmp(P->ind, ind, sizeof(int) * (LD_N - rows));
 }
 
-static void plan_make(ld_plan_t *P, const ld_pattern_t *pat, int rows, const int *ind, const int *dep)
+/* kl and ku of Ĵ with its columns at P->slot. */
+static void plan_bands(ld_plan_t *P, const ld_pattern_t *pat, int rows)
 {
-    const int unset = LD_N, cols = LD_N - rows + 1;
-    int next = 0, cycles = 0, seen[SZ(LD_M)];
-    P->pat = pat, P->rows = rows, P->has_ind = ind != NULL, P->kl = P->ku = 0;
-    for (int c = 0; c < LD_N; c++) P->slot[c] = -1;                /* independent, ind not given */
-    for (int j = 0; ind && j < LD_N - rows; j++) P->ind[j] = ind[j], P->slot[ind[j]] = -1 - j;
-    for (int j = 0; j < rows; j++) P->dep[j] = dep[j], P->slot[dep[j]] = unset;
-    for (int i = 0; i < rows; i++)
-        for (int e = pat->ptr[i]; e < pat->ptr[i + 1]; e++)
-            if (P->slot[pat->col[e]] == unset) P->slot[pat->col[e]] = next++;
-    for (int j = 0; j < rows; j++)                 /* a column no row touches (Ĵ singular) */
-        if (P->slot[dep[j]] == unset) P->slot[dep[j]] = next++;
-    for (int j = 0; j < rows; j++) P->order[P->slot[dep[j]]] = j, seen[j] = 0;
+    P->kl = P->ku = 0;
     for (int i = 0; i < rows; i++)
         for (int e = pat->ptr[i]; e < pat->ptr[i + 1]; e++) {
             const int s = P->slot[pat->col[e]];
@@ -144,6 +135,41 @@ static void plan_make(ld_plan_t *P, const ld_pattern_t *pat, int rows, const int
             P->kl = i - s > P->kl ? i - s : P->kl;
             P->ku = s - i > P->ku ? s - i : P->ku;
         }
+}
+
+/* Ĵ's columns (P->slot of dep) in the order of their first appearance down the rows (by_last 0)
+ * or of their last (1: a column every loop holds, as a platform's coordinates, then comes after
+ * the loops' own and the lower band stays narrow). */
+static void plan_order(ld_plan_t *P, const ld_pattern_t *pat, int rows, const int *dep, int by_last)
+{
+    int key[SZ(LD_M)], next = 0;
+    for (int j = 0; j < rows; j++) key[j] = -1, P->slot[dep[j]] = -2 - LD_N - j;     /* dep[j], marked */
+    for (int i = 0; i < rows; i++)
+        for (int e = pat->ptr[i]; e < pat->ptr[i + 1]; e++) {
+            const int j = -2 - LD_N - P->slot[pat->col[e]];
+            if (j >= 0 && (by_last || key[j] < 0)) key[j] = i;
+        }
+    for (int r = 0; r <= rows; r++)             /* stable by key; a column no row holds (Ĵ singular) last */
+        for (int j = 0; j < rows; j++)
+            if (key[j] == (r < rows ? r : -1)) P->slot[dep[j]] = next++;
+}
+
+static void plan_make(ld_plan_t *P, const ld_pattern_t *pat, int rows, const int *ind, const int *dep)
+{
+    const int cols = LD_N - rows + 1;
+    int cycles = 0, seen[SZ(LD_M)], cost[2];
+    P->pat = pat, P->rows = rows, P->has_ind = ind != NULL;
+    for (int c = 0; c < LD_N; c++) P->slot[c] = -1;                /* independent, ind not given */
+    for (int j = 0; ind && j < LD_N - rows; j++) P->ind[j] = ind[j], P->slot[ind[j]] = -1 - j;
+    for (int j = 0; j < rows; j++) P->dep[j] = dep[j];
+    for (int by_last = 0; by_last < 2; by_last++) {          /* the cheaper band: O(rows kl (kl + ku)) */
+        plan_order(P, pat, rows, dep, by_last);
+        plan_bands(P, pat, rows);
+        cost[by_last] = P->kl * (P->kl + P->ku + 1);
+    }
+    plan_order(P, pat, rows, dep, cost[1] < cost[0]);
+    plan_bands(P, pat, rows);
+    for (int j = 0; j < rows; j++) P->order[P->slot[dep[j]]] = j, seen[j] = 0;
     P->ld = 2 * P->kl + P->ku + 1;
     for (int i = 0; i < rows; i++)
         for (int e = pat->ptr[i]; e < pat->ptr[i + 1]; e++) {
