@@ -102,8 +102,9 @@ LD_MAYBE_UNUSED static real R(row_scale)(const real *row)
 /* The columns of a dependent block in the order of their first appearance down its rows, which
  * makes Ĵ of a loop-structured mechanism banded (its rows come loop by loop), or of their last
  * where that band is the cheaper (the 2RSS+PPaP: its platform's coordinates, in every loop, then
- * come last, kl 6 -> 2): kl and ku its lower and upper bandwidths in that order, and Ĵ stored by rows of its band and fill (LAPACK's gbtrf
- * layout by rows): entry (i, j) at i * ld + j - i + kl, ld = 2 kl + ku + 1.  Made for one
+ * come last, kl 6 -> 2): kl and ku its lower and upper bandwidths in that order, and Ĵ stored by
+ * rows of its band and fill (LAPACK's gbtrf layout by rows): entry (i, j) at i * ld + j - i + kl,
+ * ld = 2 kl + ku + 1.  Made for one
  * partition at its first use and checked at each (the partition is chosen at run time): any
  * partition works, a wide band only costs more (kl = ku = rows - 1 is the dense LU). */
 typedef struct {
@@ -476,14 +477,14 @@ static void R(mv)(const ld_pattern_t *pat, const real *A, const real *x, const r
 static void R(null_solve)(R(ld_work_t) *work, const R(ld_factor_t) *F, const real *B, const int *ind_u,
                           const int *dep_u, const real *f, const real *rho, real *ud)
 {
-    real *restrict d = work->acc.d, *restrict g = work->acc.Md, *restrict r = work->acc.r, a[SZ(LD_P)];
+    real *restrict d = work->acc.d, *restrict rest = work->acc.Md, *restrict r = work->acc.r, a[SZ(LD_P)];
     for (int i = 0; i < LD_M; i++) r[i] = rho[i];
     R(factor_solve)(F, r);
     for (int j = 0; j < LD_P; j++) d[ind_u[j]] = 0.0;
     for (int i = 0; i < LD_M; i++) d[dep_u[i]] = r[i];
-    R(mv)(LD_PATTERN(M), work->acc.M, d, NULL, g);
-    for (int i = 0; i < LD_N; i++) g[i] = f[i] - g[i];
-    R(project)(B, NULL, 0, 0, g, NULL, a);
+    R(mv)(LD_PATTERN(M), work->acc.M, d, NULL, rest);
+    for (int i = 0; i < LD_N; i++) rest[i] = f[i] - rest[i];
+    R(project)(B, NULL, 0, 0, rest, NULL, a);
     R(lu_solve)(LD_P, work->acc.A, work->acc.piv, a, 1, 1);
     for (int i = 0; i < LD_N; i++) {
         real v = d[i];

@@ -28,7 +28,14 @@
 #define LD_MAX_THREADS 64
 
 typedef int (*ld_block_fn)(const void *args, int s0, int n, int *bad);
-typedef struct { ld_block_fn fn; const void *args; int s0, n, code, bad; } ld_block_t;
+typedef struct {
+    ld_block_fn fn;
+    const void *args;
+    int s0, n, code, bad;
+    char apart[64];      /* each block's bad, which its thread writes at every sample, on a cache line of
+                          * its own: shared, the line went between the cores at every sample (the
+                          * 2RSS+PPaP's RHS on two threads: 40 % more processor time than on one) */
+} ld_block_t;
 
 static void *run_block(void *b_)
 {
@@ -46,7 +53,7 @@ static int in_blocks(ld_block_fn fn, const void *args, int N, int T, int *bad)
     T = T > N ? (N > 0 ? N : 1) : T;
     for (int k = 0; k < T; k++) {
         const int s0 = (int)((long long)N * k / T), s1 = (int)((long long)N * (k + 1) / T);
-        b[k] = (ld_block_t){fn, args, s0, s1 - s0, LD_OK, -1};
+        b[k] = (ld_block_t){fn, args, s0, s1 - s0, LD_OK, -1, {0}};
     }
 #ifdef LD_THREADS
     pthread_t th[LD_MAX_THREADS];
@@ -267,8 +274,11 @@ static int ik_segments(const void *args, int k0, int nk, int *bad)
     for (int k = k0; k < k0 + nk; k++) {
         const int s = a->start[k] + 1;
         if (!a->seeded[k] || s >= a->start[k + 1]) continue;
+        int at = -1;                    /* written at every sample: on this thread's stack, not beside
+                                         * the other threads' entries of a->bad (see ld_block_t) */
         predict(a, s, a->q + s * LD_N);
-        a->code[k] = inverse_kinematics(w, a, s, a->start[k + 1], a->bad + k);
+        a->code[k] = inverse_kinematics(w, a, s, a->start[k + 1], &at);
+        a->bad[k] = at;
     }
     free(w);
     *bad = -1;
