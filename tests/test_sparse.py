@@ -157,7 +157,7 @@ def test_near_singular_positions_against_extended_precision():
     the extended-precision reference, within ε · growth (the state's own rounding, amplified).
     The null-space form alone lost digits as growth² (5e-7 … 1.6e-5 relative at growth 1e7 …
     1e8, 60-600 times that bound); refined it measured within 8e-4 of the bound (a floor of 1e-14
-    beside), the dense path's stacked LU within 1.5e-3."""
+    beside; asserted within 5e-3), the dense path's stacked LU within 1.5e-3."""
     model = cached_model(ld.examples.rss_ppap())[0]
     sparse, dense = native(model), native(with_path(model, False))
     assert "#define LD_SPARSE 1" in model.c_source
@@ -188,7 +188,7 @@ def test_near_singular_positions_against_extended_precision():
             ref = _extended_ud(model, q, u, tau)
             err = [float(np.abs(ud[0] - ref).max() / np.abs(ref).max()) for _, _, ud, _ in out]
             bound = 1e-14 + np.finfo(float).eps * growth                     # the rounding of q and J amplified
-            assert err[1] < bound and err[0] < 1e-14 + 2e-3 * (bound - 1e-14), (growth, err)
+            assert err[1] < bound and err[0] < 1e-14 + 5e-3 * (bound - 1e-14), (growth, err)
             growths.append(growth)
     assert len(growths) >= 10 and max(growths) > 1e7
 

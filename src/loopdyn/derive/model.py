@@ -215,17 +215,16 @@ def _speed_definition(mech: Mechanism, q, subs):
     return V, (-V * y).applyfunc(sp.simplify)
 
 
-def _incidence(hol, nh, q, V) -> int:
-    """The entries of J = [Φ_q; A] V (eq. 10) not structurally zero, from the coordinates each
-    constraint row holds (before J is formed: what the native build's path is chosen by)."""
+def _incidence(hol, nh, q) -> int:
+    """The entries of J = [Φ_q; A] (eq. 10 with u = q̇) not structurally zero, from the coordinates
+    each constraint row holds (before J is formed: what the native build's path is chosen by)."""
     index = {qj: j for j, qj in enumerate(q)}
     rows = np.zeros((len(hol) + len(nh), len(q)), dtype=bool)
     for i, r in enumerate(hol):
         rows[i, [index[s] for s in r.expr.free_symbols if s in index]] = True
     for i, (_, coef, _) in enumerate(nh, start=len(hol)):
         rows[i, [index[s] for s, c in coef.items() if s in index and c != 0]] = True
-    used = np.array([[V[a, b] != 0 for b in range(V.shape[1])] for a in range(V.shape[0])], dtype=bool)
-    return int(np.count_nonzero(rows.astype(int) @ used.astype(int)))
+    return int(np.count_nonzero(rows))
 
 
 def _stick_figure(mech: Mechanism, kin: Kinematics):
@@ -246,7 +245,7 @@ def derive(mech: Mechanism, seed: int = 0, progress=None, dimensions=None) -> "S
     ``progress``: optional callable receiving one line per stage (for the CLI).  ``dimensions``:
     optional callable receiving ``(n, m, m_h, k, nonzeros of J)`` as soon as the constraints are
     selected (the native build starts its runtime's compiler then, when the model keeps the dense
-    path: :func:`loopdyn.native.library.prepare`).  The
+    path: :func:`loopdyn.native.library.prepare`; J's nonzeros None with speeds other than q̇).  The
     model keeps a frozen deep copy of ``mech`` as ``model.mechanism``; ``mech`` itself stays editable.
     """
     say = progress or (lambda msg: None)
@@ -273,12 +272,13 @@ def derive(mech: Mechanism, seed: int = 0, progress=None, dimensions=None) -> "S
     report = ConstraintReport(eliminated, vanishing, [labels[i] for i in kept], [labels[i] for i in dropped])
     hol = [rows[i] for i in kept if i < len(rows)]
     nh = [nh_rows[i - len(rows)] for i in kept if i >= len(rows)]
-    V, wk = _speed_definition(mech, q, subs)
-    if dimensions is not None:
-        dimensions(len(q), len(kept), len(hol), len(mech.actuators), _incidence(hol, nh, q, V))
+    if dimensions is not None:          # J's nonzeros known here for u = q̇ only (V = I, eq. 9)
+        default = mech.speeds.X is None and mech.speeds.V is None
+        dimensions(len(q), len(kept), len(hol), len(mech.actuators), _incidence(hol, nh, q) if default else None)
     timings["constraints"] = time.perf_counter() - t0
 
     say("kinematics: J, w and the bias (eq. 10)")
+    V, wk = _speed_definition(mech, q, subs)
     kin = Kinematics(mech, q, u, V, wk, all_subs)
     f = sp.Matrix([r.expr for r in hol]) if hol else sp.zeros(0, 1)
     Phi_q = kin.graph.jacobian(f, q) if hol else sp.zeros(0, len(q))

@@ -163,10 +163,10 @@ static void plan_make(ld_plan_t *P, const ld_pattern_t *pat, int rows, const int
     for (int c = 0; c < LD_N; c++) P->slot[c] = -1;                /* independent, ind not given */
     for (int j = 0; ind && j < LD_N - rows; j++) P->ind[j] = ind[j], P->slot[ind[j]] = -1 - j;
     for (int j = 0; j < rows; j++) P->dep[j] = dep[j];
-    for (int by_last = 0; by_last < 2; by_last++) {          /* the cheaper band: O(rows kl (kl + ku)) */
+    for (int by_last = 0; by_last < 2; by_last++) {          /* the cheaper band, ties to the first */
         plan_order(P, pat, rows, dep, by_last);
         plan_bands(P, pat, rows);
-        cost[by_last] = P->kl * (P->kl + P->ku + 1);
+        cost[by_last] = rows * P->kl * (P->kl + P->ku + 1) + cols * rows * (2 * P->kl + P->ku + 1);   /* LU, solves */
     }
     plan_order(P, pat, rows, dep, cost[1] < cost[0]);
     plan_bands(P, pat, rows);
@@ -526,6 +526,7 @@ static int R(accelerations_null)(R(ld_work_t) *work, const real *q, const real *
     if (R(lu)(LD_P, A, work->acc.piv)) return LD_SINGULAR;
     for (int i = 0; i < LD_M; i++) rho[i] = -bias[i];
     R(null_solve)(work, F, B, ind_u, dep_u, f, rho, ud);
+    real last = INFINITY;
     for (int it = 0; it < (g > LD_REFINE_ABOVE ? LD_REFINE : 0); it++) {
         R(mv)(pm, M, ud, NULL, res);                       /* the residual [f - M u̇; -bias - J u̇] */
         for (int i = 0; i < LD_N; i++) res[i] = f[i] - res[i];
@@ -535,8 +536,13 @@ static int R(accelerations_null)(R(ld_work_t) *work, const real *q, const real *
             rho[i] = s;
         }
         R(null_solve)(work, F, B, ind_u, dep_u, res, rho, du);
+        /* a correction no smaller than half the one before: the refinement does not contract
+         * (ε cond(BᵀMB) near 1, growth ~1e8 in double), and is not applied */
+        const real size = R(max_abs)(LD_N, du);
+        if (!(size < 0.5 * last)) break;
         for (int i = 0; i < LD_N; i++) ud[i] += du[i];
-        if (!(R(max_abs)(LD_N, du) > 16 * REAL_EPSILON * R(max_abs)(LD_N, ud))) break;   /* at rounding */
+        if (size <= 16 * REAL_EPSILON * g * R(max_abs)(LD_N, ud)) break;    /* at the rounding it can reach */
+        last = size;
     }
     R(mv)(LD_PATTERN(V), V, u, wk, qd);
     return isfinite(R(max_abs)(LD_N, ud)) ? LD_OK : LD_SINGULAR;

@@ -29,8 +29,10 @@ def simulate(lib, model, span, q, u, chosen, tau, rec, opts, report, rules, law=
     opts: ``rtol, atol, max_step, cond_limit, min_step`` [s], ``max_nfev`` (all evaluations of
     the run).
     report: called with the time at each return; ``report.stop`` is where to pause next.
-    rules: ``choose(q, t) -> (ind_q, ind_u, kappa)``, ``tolerance(q)`` (Newton's) and ``cannot_start(q, u, t, ind_u, kappa)`` -> None or
-    ``(status, message)`` for a segment that may not start.
+    rules: ``choose(q, t) -> (ind_q, ind_u, kappa)``, ``tolerance(q)`` (Newton's) and
+    ``cannot_start(q, u, t, ind_u, kappa)`` -> None or ``(status, message)`` for a segment that may
+    not start.  (At a return on conditioning, the current partition's kappa is the loop's own
+    ``sim.growth``, the same measure at the same state.)
     Returns ``(status, message, nfev (2,) [all, long double], partitions)``.
     """
     (t, t1), (ind_q, ind_u, kappa) = span, chosen

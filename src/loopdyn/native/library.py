@@ -202,7 +202,7 @@ class _Unit:
             if self.job is not None:
                 self.stderr = self.job.communicate()[1]
                 if not self.job.returncode:
-                    with contextlib.suppress(OSError):      # its folder removed meanwhile (a cache gone)
+                    with contextlib.suppress(FileNotFoundError):    # its folder removed meanwhile (a cache gone)
                         os.replace(self.obj, self.target)
                 self.job = None
                 self._clean()
@@ -247,7 +247,9 @@ def prepare(n, m, m_h, k, nnz_J=None) -> "_Unit | None":
     background, unless its object is cached, so that :func:`build` finds it done or under way
     (the derivation and the code generation meanwhile run on another core).  Returns the compiler
     at work (for :meth:`_Unit.cancel`), or None (nothing to do, no compiler, ``LOOPDYN_NATIVE=0``,
-    or a model that may take the sparse path: ``nnz_J`` nonzeros of J, None if not known)."""
+    or a model that may take the sparse path: ``nnz_J`` nonzeros of J, None if not known; J
+    decides alone, M's pattern is not known yet, so a model with sparse J and dense M keeps the
+    dense path without this head start)."""
     cc = compiler()
     may_be_sparse = n >= SPARSE_MIN_N if nnz_J is None else sparse_shape(n, m, nnz_J)
     if os.environ.get("LOOPDYN_NATIVE", "1") == "0" or not cc or may_be_sparse or not _core_free():
@@ -278,7 +280,7 @@ def _core_free() -> bool:
 
 @contextlib.contextmanager
 def prepared():
-    """A callable ``(n, m, m_h, k)`` starting :func:`prepare` (for ``derive(dimensions=...)``); an
+    """A callable ``(n, m, m_h, k, nnz_J)`` starting :func:`prepare` (for ``derive(dimensions=...)``); an
     error in the block stops the compilers it started."""
     started = []
     try:
