@@ -1,6 +1,7 @@
 """The benchmark runs end to end (``--quick``): it asserts nothing about time, only that every
 route computed and agreed where the numbers must agree."""
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -72,6 +73,19 @@ def test_benchmark_quick_run(tmp_path):
     else:
         assert "MuJoCo is not installed" in run.stderr
     assert [r["N"] for r in figures["growth"]] == [2, 5]
+
+
+def test_targets_quick_run():
+    """``benchmarks/targets.py --quick`` runs end to end and prints every figure (no timing asserted
+    but that the IK + ID pipeline, which contains the ID, takes longer than the ID alone)."""
+    run = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "targets.py"), "--quick"],
+                         capture_output=True, text=True, timeout=600)
+    assert run.returncode == 0, run.stderr[-3000:]
+    rows = {cells[0]: cells[1:] for cells in (re.split(r"\s{2,}", line.strip()) for line in run.stdout.splitlines()[2:])}
+    for key in ("ID [µs]", "IK + ID [µs]", "RHS, one state [µs]", "RHS, the motion [µs]", "1 s of simulation [ms]"):
+        values = [float(x) for x in rows[key]]
+        assert len(values) == 2 and all(np.isfinite(values) & (np.array(values) > 0)), key
+    assert all(float(a) > float(b) for a, b in zip(rows["IK + ID [µs]"], rows["ID [µs]"]))
 
 
 def test_flop_count_of_printed_expressions():

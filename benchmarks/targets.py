@@ -1,0 +1,121 @@
+"""The per-sample figures of the speed issue, robust to a machine whose speed flips between modes.
+
+    python benchmarks/targets.py [--rounds 12] [--quick]
+
+For the 2RSS+PPaP (with friction, as in ``run.py``'s peer table) and the five-bar: inverse
+dynamics through ``ld.inverse_dynamics``, the IK + ID pipeline from the end-effector motion, the
+compiled right-hand side batched (one state repeated, and along the motion), 1 s of simulation,
+the ID and the RHS on two threads, and Pinocchio in C++ on the same samples when built
+(``pin_cpp/driver.py``). Every route runs in turn, ``--rounds`` times, and each figure is the
+least of its rounds: on a machine shared with others (or whose speed changes by itself) the
+least is what both the route and its peer reach, so the ratios compare like with like. One
+thread unless said. Prints one table; asserts nothing about time.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+
+import loopdyn as ld  # noqa: E402
+from loopdyn.cache import cached_model  # noqa: E402
+from loopdyn.native.library import native  # noqa: E402
+from loopdyn.solve.partition import complement, default_independent  # noqa: E402
+from run import pinocchio_tree, simulate_loopdyn, state  # noqa: E402
+
+MODELS = {"rss_ppap_friction": ld.examples.rss_ppap, "five_bar": ld.examples.five_bar}
+
+
+def routes(name, samples):
+    """``(routes, peer)``: name -> (callable, samples it covers) and the C++ peer's callable or None."""
+    mech = MODELS[name]()
+    model = cached_model(mech)[0]
+    lib = native(model)
+    spec = next(iter(mech.trajectories.values()))
+    traj = ld.Trajectory.from_spec(spec, mech.t)
+    t = np.linspace(0, spec.duration, samples)
+    kin = ld.inverse_kinematics(model, traj, t)
+    ind = default_independent(model, kin.q[0], t[0])
+    dep, names = complement(model.n, ind), [model.coordinate_names[i] for i in ind]
+    tau = ld.inverse_dynamics(model, kin, independent=names).tau
+    q0, u0, ind0 = state(model)
+    dep0 = complement(model.n, ind0)
+    Q, U, T, zero = np.tile(q0, (samples, 1)), np.tile(u0, (samples, 1)), np.zeros(samples), np.zeros(model.k)
+    out = {"ID": (lambda: ld.inverse_dynamics(model, kin, independent=names), samples),
+           "IK + ID": (lambda: ld.inverse_dynamics(model, ld.inverse_kinematics(model, traj, t)), samples),
+           "RHS, one state": (lambda: lib.forward_dynamics(T, Q, U, zero, ind0, dep0, threads=1), samples),
+           "RHS, the motion": (lambda: lib.forward_dynamics(kin.t, kin.q, kin.u, tau, ind, dep, threads=1), samples),
+           "ID, 2 threads": (lambda: ld.inverse_dynamics(model, kin, independent=names, threads=2), samples),
+           "RHS, 2 threads": (lambda: lib.forward_dynamics(kin.t, kin.q, kin.u, tau, ind, dep, threads=2), samples),
+           "1 s of simulation": (lambda: simulate_loopdyn(model, q0, u0), 1e3)}       # µs / 1e3: ms
+    peer = None
+    try:
+        from pin_cpp import driver
+        exe = driver.built()
+    except ImportError:
+        exe = None
+    if exe is not None:
+        loop, to_tree = pinocchio_tree(name, model)
+        tree = [to_tree(x) for x in (kin.q, kin.u, kin.ud)]
+        peer = lambda: driver.run(exe, loop.describe(), *tree, tau)  # noqa: E731
+    return out, peer
+
+
+def measure(name, samples, rounds) -> dict:
+    """The least over ``rounds`` of each route [µs per sample; ms for the simulation]."""
+    out, peer = routes(name, samples)
+    best = {}
+    for _ in range(rounds):
+        for key, (fn, n) in out.items():
+            t0 = time.perf_counter()
+            fn()
+            best[key] = min(best.get(key, np.inf), (time.perf_counter() - t0) / n * 1e6)
+        if peer is not None:
+            cpp = peer()
+            for key, label in (("id_us", "Pinocchio C++ ID"), ("kkt_us", "Pinocchio C++ KKT"),
+                               ("cd_us", "Pinocchio C++ constraintDynamics")):
+                best[label] = min(best.get(label, np.inf), cpp[key])
+    return best
+
+
+def table(figures) -> str:
+    names = list(figures)
+    keys = list(dict.fromkeys(k for f in figures.values() for k in f))
+    unit = {k: " [ms]" if k == "1 s of simulation" else " [µs]" for k in keys}
+    ratios = [("ID / Pinocchio C++ ID", "Pinocchio C++ ID", "ID"),
+              ("FD: Pinocchio C++ KKT / RHS", "Pinocchio C++ KKT", "RHS, the motion"),
+              ("FD: constraintDynamics / RHS", "Pinocchio C++ constraintDynamics", "RHS, the motion"),
+              ("ID: 1 / 2 threads", "ID", "ID, 2 threads"), ("RHS: 1 / 2 threads", "RHS, the motion", "RHS, 2 threads")]
+    width = max(map(len, [k + unit[k] for k in keys] + [r[0] for r in ratios])) + 2
+    lines = ["figure".ljust(width) + "".join(f"{n:>20}" for n in names)]
+    for key in keys:
+        lines.append((key + unit[key]).ljust(width) + "".join(f"{figures[n].get(key, np.nan):>20.3f}" for n in names))
+    for label, num, den in ratios:
+        row = [figures[n].get(num, np.nan) / figures[n].get(den, np.nan) for n in names]
+        lines.append(label.ljust(width) + "".join(f"{x:>19.2f}x" for x in row))
+    return "\n".join(lines)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--rounds", type=int, default=12, help="rounds of every route (the least of each is kept)")
+    ap.add_argument("--quick", action="store_true", help="500 samples, 2 rounds (CI; asserts nothing about time)")
+    args = ap.parse_args(argv)
+    os.environ["LOOPDYN_THREADS"] = "1"
+    samples, rounds = (500, 2) if args.quick else (10_000, args.rounds)
+    figures = {name: measure(name, samples, rounds) for name in MODELS}
+    print(f"least of {rounds} rounds, {samples} samples, one thread unless said; load average "
+          f"{os.getloadavg()[0]:.2f}")
+    print(table(figures))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
