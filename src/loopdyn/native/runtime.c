@@ -33,8 +33,8 @@ typedef struct {
     const void *args;
     int s0, n, code, bad;
     char apart[64];      /* each block's bad, which its thread writes at every sample, on a cache line of
-                          * its own: shared, the line went between the cores at every sample (the
-                          * 2RSS+PPaP's RHS on two threads: 40 % more processor time than on one) */
+                          * its own, not moving between the cores (measured against the shared line:
+                          * no difference here, the store buffer hides it; kept apart on principle) */
 } ld_block_t;
 
 static void *run_block(void *b_)
