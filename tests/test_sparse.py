@@ -21,6 +21,7 @@ from loopdyn import control
 from loopdyn.cache import cached_model
 from loopdyn.io.export_c import export_c
 from loopdyn.native.library import Library, build, compiler, native
+from loopdyn.numerics import solve
 from loopdyn.solve.partition import choose_independent, complement, default_independent
 from test_control import designed_error
 from test_export_c import FAST, _c, _numpy_eq19_20
@@ -132,23 +133,13 @@ def test_near_the_flat_position(paths):
 
 def _extended_ud(model, q, u, tau):
     """u̇ of eq. (20) from the groups in extended precision (long double) and the KKT system
-    [[M, Jᵀ], [J, 0]] solved by Gaussian elimination with partial pivoting in that precision: a
-    reference independent of both compiled paths."""
+    [[M, Jᵀ], [J, 0]] solved by Gaussian elimination with partial pivoting in that precision
+    (``loopdyn.numerics.solve``): a reference independent of both compiled paths."""
     M, h, Q, J, bias = model.extended("dynamics", q, u)[:5]
     n, m = model.n, len(J)
     K = np.zeros((n + m, n + m), dtype=np.longdouble)
     K[:n, :n], K[:n, n:], K[n:, :n] = M, J.T, J
-    b = np.concatenate([Q @ np.asarray(tau, dtype=np.longdouble) - h, -bias])
-    for k in range(n + m):
-        p = k + int(np.argmax(np.abs(K[k:, k])))
-        K[[k, p]], b[[k, p]] = K[[p, k]], b[[p, k]]
-        lk = K[k + 1:, k] / K[k, k]
-        K[k + 1:] -= np.outer(lk, K[k])
-        b[k + 1:] -= lk * b[k]
-    x = np.zeros(n + m, dtype=np.longdouble)
-    for i in range(n + m - 1, -1, -1):
-        x[i] = (b[i] - K[i, i + 1:] @ x[i + 1:]) / K[i, i]
-    return x[:n]
+    return solve(K, np.concatenate([Q @ np.asarray(tau, dtype=np.longdouble) - h, -bias]))[:n]
 
 
 def test_near_singular_positions_against_extended_precision():

@@ -202,7 +202,7 @@ def _speed_definition(mech: Mechanism, q, subs):
     """``q̇ = V u + wk`` (eq. 9); with ``u = X q̇ + y`` given, solve ``X V = I`` by LU once."""
     n = len(q)
     sp_ = mech.speeds
-    if sp_.X is None and sp_.V is None:
+    if _speeds_are_rates(mech):
         return sp.eye(n), sp.zeros(n, 1)
     if subs:
         raise ModelError("custom generalised speeds cannot be combined with eliminated trivial coordinates "
@@ -215,16 +215,17 @@ def _speed_definition(mech: Mechanism, q, subs):
     return V, (-V * y).applyfunc(sp.simplify)
 
 
+def _speeds_are_rates(mech: Mechanism) -> bool:
+    """Whether the generalised speeds are the coordinates' rates, u = q̇ (V = I in eq. 9)."""
+    return mech.speeds.X is None and mech.speeds.V is None
+
+
 def _incidence(hol, nh, q) -> int:
     """The entries of J = [Φ_q; A] (eq. 10 with u = q̇) not structurally zero, from the coordinates
     each constraint row holds (before J is formed: what the native build's path is chosen by)."""
-    index = {qj: j for j, qj in enumerate(q)}
-    rows = np.zeros((len(hol) + len(nh), len(q)), dtype=bool)
-    for i, r in enumerate(hol):
-        rows[i, [index[s] for s in r.expr.free_symbols if s in index]] = True
-    for i, (_, coef, _) in enumerate(nh, start=len(hol)):
-        rows[i, [index[s] for s, c in coef.items() if s in index and c != 0]] = True
-    return int(np.count_nonzero(rows))
+    coords = set(q)
+    return (sum(len(r.expr.free_symbols & coords) for r in hol)
+            + sum(sum(1 for s, c in coef.items() if s in coords and c != 0) for _, coef, _ in nh))
 
 
 def _stick_figure(mech: Mechanism, kin: Kinematics):
@@ -273,8 +274,8 @@ def derive(mech: Mechanism, seed: int = 0, progress=None, dimensions=None) -> "S
     hol = [rows[i] for i in kept if i < len(rows)]
     nh = [nh_rows[i - len(rows)] for i in kept if i >= len(rows)]
     if dimensions is not None:          # J's nonzeros known here for u = q̇ only (V = I, eq. 9)
-        default = mech.speeds.X is None and mech.speeds.V is None
-        dimensions(len(q), len(kept), len(hol), len(mech.actuators), _incidence(hol, nh, q) if default else None)
+        dimensions(len(q), len(kept), len(hol), len(mech.actuators),
+                   _incidence(hol, nh, q) if _speeds_are_rates(mech) else None)
     timings["constraints"] = time.perf_counter() - t0
 
     say("kinematics: J, w and the bias (eq. 10)")

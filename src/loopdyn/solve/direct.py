@@ -40,7 +40,8 @@ from ..native.library import native
 from ..numerics import newton, row_scaled
 from . import extended
 from .initial import InitialState, initial_state
-from .partition import best_dependent, choose_independent, complement, growth, partition, resolve_indices
+from .partition import (best_dependent, best_independent, choose_independent, complement, growth, partition,
+                        resolve_indices)
 from .parameters import takes_params
 from .tables import Tabular
 
@@ -237,8 +238,8 @@ def _choose(model, q, t, prefer=None):
     to a set of coordinates by the best-conditioned dependent block of ``∂f/∂q``."""
     Phi, J = model.position(q, t)[1], model.velocity(q, t)[0]
     if prefer is None:
-        ind_u = complement(model.n, best_dependent(J, model.m))        # choose_independent's, from this J
-        ind_q = complement(model.n, best_dependent(Phi, model.m_h))
+        ind_u = best_independent(J, model.m)
+        ind_q = best_independent(Phi, model.m_h)
     else:
         ind_u = resolve_indices(model, prefer)
         if len(ind_u) != model.n - model.m:

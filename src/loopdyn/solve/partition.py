@@ -65,8 +65,6 @@ def growth_and_sign(J: np.ndarray, ind, dep):
     shape = J.shape[:-2]
     if not len(dep):
         return np.ones(shape), np.ones(shape)
-    if J.ndim == 2 and len(ind):        # one state (the integrator's choice): the same LAPACK calls, unbatched
-        return _growth_and_sign_one(row_scaled(J)[0], ind, dep)
     A = row_scaled(J.reshape((-1,) + J.shape[-2:]))[0]
     Jhat = A[..., dep]
     sign, logdet = np.linalg.slogdet(Jhat)
@@ -81,23 +79,17 @@ def growth_and_sign(J: np.ndarray, ind, dep):
     return g.reshape(shape), np.where(ok, sign, 0.0).reshape(shape)
 
 
-def _growth_and_sign_one(A, ind, dep):
-    """:func:`growth_and_sign` of one row-scaled ``A`` (m, n), as 0-d arrays."""
-    Jhat = A[:, dep]
-    sign, logdet = np.linalg.slogdet(Jhat)
-    if not (np.isfinite(logdet) and logdet > -700):
-        return np.array(np.inf), np.array(0.0)
-    with np.errstate(all="ignore"):
-        g = np.abs(np.linalg.solve(Jhat, A[:, ind])).max()
-    return np.array(g if np.isfinite(g) else np.inf), np.array(sign)
-
-
 def best_dependent(J: np.ndarray, m: int) -> list:
     """The m columns of ``J`` that make the best-conditioned ``Ĵ`` (QR with column pivoting)."""
     if m == 0:
         return []
     _, piv = scipy.linalg.qr(J, pivoting=True, mode="r")       # the pivots alone: Q is not formed
     return sorted(int(i) for i in piv[:m])
+
+
+def best_independent(J: np.ndarray, m: int) -> list:
+    """The independent columns of ``J`` (m, n) left by :func:`best_dependent`."""
+    return complement(J.shape[-1], best_dependent(J, m))
 
 
 @takes_params
@@ -111,7 +103,7 @@ def choose_independent(model, q, t=0.0, prefer=None) -> list:
         dep = complement(n, ind)
         if len(dep) == m and growth(J, ind, dep) < 1e8:
             return ind
-    return complement(n, best_dependent(J, m))
+    return best_independent(J, m)
 
 
 def default_independent(model, q, t=0.0) -> list:
