@@ -72,16 +72,16 @@ static real R(max_abs)(int n, const real *x)
     return nan ? (real)NAN : big;
 }
 
-/* Whether a factored Ĵ (its row-scaled U's diagonal |u_kk|, given as d[k * step] or, with inverse,
- * as 1 / d[k * step]) is singular to rounding: min |u_kk| <= 64 ε max |u_kk|.  Row-scaled, a valid
- * partition keeps the ratio near 1 even 1e-9 rad from the flat N four-bar; a partition that is
- * singular there (a coupler angle of the parallel N four-bar) leaves a rounding-sized pivot that
- * `big > 0` lets through, with the growth proxy still at 1. */
-static int R(degenerate)(int n, const real *d, int step, int inverse)
+/* Whether a factored Ĵ (its row-scaled U's diagonal u_kk, given as d[k * step], or their
+ * reciprocals: the test is the same) is singular to rounding: min |u_kk| <= 64 ε max |u_kk|.
+ * Row-scaled, a valid partition keeps the ratio near 1 even 1e-9 rad from the flat N four-bar; a
+ * partition that is singular there (a coupler angle of the parallel N four-bar) leaves a
+ * rounding-sized pivot that `big > 0` lets through, with the growth proxy still at 1. */
+static int R(degenerate)(int n, const real *d, int step)
 {
     real lo = INFINITY, hi = 0.0;
     for (int k = 0; k < n; k++) {
-        const real v = inverse ? 1.0 / fabs(d[k * step]) : fabs(d[k * step]);
+        const real v = fabs(d[k * step]);
         lo = v < lo ? v : lo;
         hi = v > hi ? v : hi;
     }
@@ -260,22 +260,31 @@ LD_MAYBE_UNUSED static double R(factor_sign)(const R(ld_factor_t) *F)
 
 #if LD_SPARSE
 /* --- the sparse path: Ĵ banded in the plan's column order, J and M read by their patterns ------- */
-/* Ĵ of the rows x LD_N matrix A (pattern pat) split by ind/dep (ind may be NULL) into f's band:
- * each row scaled to unit size as on the dense path (row_scale: the largest of its nonzeros). */
-static void R(band_fill)(R(ld_factor_t) *f, const ld_pattern_t *pat, int rows, const real *A, const int *ind,
-                         const int *dep)
+/* Ĵ of the rows x LD_N matrix A (pattern pat) split by ind/dep into f's band, each row scaled to
+ * unit size as on the dense path (row_scale: the largest of its nonzeros); with Y (ind given), the
+ * right-hand sides [-A_ind | -w] of eliminate() in the same scale into Y (rows x (nind + 1); w
+ * may be NULL: its column is then 0). */
+static void R(band_fill)(R(ld_factor_t) *f, const ld_pattern_t *pat, int rows, const real *A, const real *w,
+                         const int *ind, const int *dep, real *Y)
 {
     ld_plan_t *P = &f->plan;
+    const int cols = LD_N - rows + 1;
     if (!plan_fits(P, pat, rows, ind, dep)) plan_make(P, pat, rows, ind, dep);
     f->n = rows;
     memset(f->band, 0, sizeof(real) * rows * P->ld);
+    if (Y) memset(Y, 0, sizeof(real) * rows * cols);
     for (int i = 0; i < rows; i++) {
+        const real *a = A + i * LD_N;
         real big = 0.0;
         for (int e = pat->ptr[i]; e < pat->ptr[i + 1]; e++)       /* a NaN passes into the band, then X */
-            big = fabs(A[i * LD_N + pat->col[e]]) > big ? fabs(A[i * LD_N + pat->col[e]]) : big;
+            big = fabs(a[pat->col[e]]) > big ? fabs(a[pat->col[e]]) : big;
         const real sc = f->sc[i] = big > 0.0 ? 1.0 / big : 1.0;
-        for (int e = pat->ptr[i]; e < pat->ptr[i + 1]; e++)
-            if (P->to[e] >= 0) f->band[P->to[e]] = sc * A[i * LD_N + pat->col[e]];
+        for (int e = pat->ptr[i]; e < pat->ptr[i + 1]; e++) {
+            const int to = P->to[e];
+            if (to >= 0) f->band[to] = sc * a[pat->col[e]];
+            else if (Y) Y[-1 - to] = -sc * a[pat->col[e]];
+        }
+        if (Y && w) Y[i * cols + cols - 1] = -sc * w[i];
     }
 }
 
@@ -347,29 +356,41 @@ static void R(band_unpermute)(const R(ld_factor_t) *f, const real *Y, int cols, 
         for (int c = 0; c < cols; c++) X[f->plan.order[s] * cols + c] = Y[s * cols + c];
 }
 
+/* band_unpermute() of eliminate()'s solution, returning max |X| (NaN if X holds one, as max_abs)
+ * with *growth = max |X[:, :cols - 1]| in the same pass. */
+static real R(band_unpermute_max)(const R(ld_factor_t) *f, const real *Y, int cols, real *X, real *growth)
+{
+    real big = 0.0, last = 0.0;
+    int nan = 0;
+    for (int s = 0; s < f->n; s++) {
+        const real *y = Y + s * cols;
+        real *x = X + f->plan.order[s] * cols;
+        for (int c = 0; c < cols - 1; c++) {
+            x[c] = y[c];
+            big = fabs(y[c]) > big ? fabs(y[c]) : big;
+            nan |= y[c] != y[c];
+        }
+        x[cols - 1] = y[cols - 1];
+        last = fabs(y[cols - 1]) > last ? fabs(y[cols - 1]) : last;
+        nan |= y[cols - 1] != y[cols - 1];
+    }
+    *growth = big;
+    return nan ? (real)NAN : big > last ? big : last;
+}
+
 /* eliminate() on the sparse path (same arguments, pattern pat of A); without w the last column of
  * X is zero and not solved for. */
 static int R(eliminate_banded)(const ld_pattern_t *pat, int rows, const real *A, const real *w, const int *ind,
                                const int *dep, real *X, real *growth, R(ld_factor_t) *f)
 {
     const int nind = LD_N - rows, cols = nind + 1;
-    real *restrict Y = f->tmp;
-    R(band_fill)(f, pat, rows, A, ind, dep);
-    memset(Y, 0, sizeof(real) * rows * cols);
-    for (int i = 0; i < rows; i++) {
-        const real sc = f->sc[i];
-        for (int e = pat->ptr[i]; e < pat->ptr[i + 1]; e++)
-            if (f->plan.to[e] < 0) Y[-1 - f->plan.to[e]] = -sc * A[i * LD_N + pat->col[e]];
-        if (w) Y[i * cols + nind] = -sc * w[i];
-    }
-    if (R(band_lu)(f) || R(degenerate)(rows, f->dinv, 1, 1)) return LD_SINGULAR;
+    real *restrict Y = f->tmp, big;
+    R(band_fill)(f, pat, rows, A, w, ind, dep, Y);
+    if (R(band_lu)(f) || R(degenerate)(rows, f->dinv, 1)) return LD_SINGULAR;
     R(band_solve)(f, Y, w ? cols : nind, cols);
-    R(band_unpermute)(f, Y, cols, X);
-    real big = 0.0;
-    for (int i = 0; i < rows; i++)
-        for (int j = 0; j < nind; j++) big = fabs(X[i * cols + j]) > big ? fabs(X[i * cols + j]) : big;
+    const real all = R(band_unpermute_max)(f, Y, cols, X, &big);
     if (growth) *growth = big;
-    return isfinite(R(max_abs)(rows * cols, X)) ? LD_OK : LD_SINGULAR;     /* NaN and inf alike */
+    return isfinite(all) ? LD_OK : LD_SINGULAR;     /* NaN and inf alike */
 }
 #endif
 
@@ -408,7 +429,7 @@ LD_KERNEL static int R(eliminate)(const ld_pattern_t *pat, int rows, const real 
         for (int j = 0; j < nind; j++) X[i * cols + j] = -sc * A[i * LD_N + ind[j]];
         X[i * cols + nind] = w ? -sc * w[i] : 0.0;
     }
-    if (R(lu)(rows, f->lu, f->piv) || R(degenerate)(rows, f->lu, rows + 1, 0)) return LD_SINGULAR;
+    if (R(lu)(rows, f->lu, f->piv) || R(degenerate)(rows, f->lu, rows + 1)) return LD_SINGULAR;
     R(lu_solve)(rows, f->lu, f->piv, X, w ? cols : nind, cols);     /* without w its column stays 0 */
     if (growth) {
         real big = 0.0;
@@ -604,7 +625,7 @@ static int R(newton)(R(ld_work_t) *work, real *q, real t, const int *dep_q, real
 #if LD_SPARSE
         R(ld_factor_t) *F = &work->newton.F;
         (void)A;
-        R(band_fill)(F, LD_PATTERN(Phi), LD_MH, Phi, NULL, dep_q);
+        R(band_fill)(F, LD_PATTERN(Phi), LD_MH, Phi, NULL, NULL, dep_q, NULL);
         for (int i = 0; i < LD_MH; i++) {
             f[i] *= F->sc[i];
             dist = fmax(dist, fabs(f[i]));
