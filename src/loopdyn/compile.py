@@ -25,7 +25,7 @@ from sympy.printing.pycode import PythonCodePrinter
 from .derive.graphs import Differentiator, Substitution
 from .derive.model import SymbolicModel, coordinate_index
 from .errors import ModelError
-from .native.codegen import NATIVE_GROUPS, c_function, c_source, patterns
+from .native.codegen import NATIVE_GROUPS, c_functions, c_source, patterns
 
 # The functions the code generator prints, identically on every path (batched NumPy, scalar
 # Python, C in double and long double), by their SymPy names.  Model files offer the same ones
@@ -356,7 +356,7 @@ class NumericModel:
                               | dict(zip(self.params, p)))      # shared by the groups: each node renamed once
         graph = Differentiator()                                # for the free symbols, each node visited once
         self._groups: dict[str, _Group] = {}
-        c_functions, c_patterns = {}, {}
+        functions, c_patterns = {}, {}
 
         def group(name, mats, with_u):
             """``mats``: (label, expression, kind) with kind 'matrix', 'vector' (a column) or 'scalar'."""
@@ -370,7 +370,8 @@ class NumericModel:
             reduced = _cse(name, outputs)
             self._groups[name] = _Group.build(name, *_python_sources(name, reduced, args), reduced.ops)
             if name in NATIVE_GROUPS:
-                c_functions[name], c_patterns[name] = c_function(name, reduced, args), patterns(reduced)
+                functions.update(c_functions(name, reduced, args))
+                c_patterns[name] = patterns(reduced)
 
         mat, vec = "matrix", "vector"
         pts = sp.Matrix.hstack(*model.points.values()).T if model.points else sp.zeros(0, 3)
@@ -386,7 +387,7 @@ class NumericModel:
         self.rotation_frames = list(getattr(model, "rotations", {}))
         if self.rotation_frames:
             group("rotations", [("rotations", sp.Matrix.vstack(*model.rotations.values()), mat)], False)
-        self.c_source = c_source(self, c_functions, c_patterns)
+        self.c_source = c_source(self, functions, c_patterns)
         self._native = None
 
     def __getstate__(self):

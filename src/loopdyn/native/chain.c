@@ -452,18 +452,22 @@ LD_KERNEL static void R(spread)(const real *X, const int *ind, const int *dep, r
 }
 
 /* Bᵀ Y (LD_P x cols, into out_m) and Bᵀ v (LD_P, into out_v) for Y (LD_N x cols, row stride ldy):
- * the projections onto the independent motions in eq. (19) and (20); B's zeros are skipped. */
-LD_KERNEL static void R(project)(const real *B, const real *Y, int cols, int ldy, const real *v, real *out_m,
-                    real *out_v)
+ * the projections onto the independent motions in eq. (19) and (20); B's zeros are skipped, and
+ * Y's where its pattern pat is given (Q on the sparse path; NULL: Y read whole). */
+LD_KERNEL static void R(project)(const real *B, const ld_pattern_t *pat, const real *Y, int cols, int ldy,
+                                 const real *v, real *out_m, real *out_v)
 {
     for (int r = 0; r < LD_P; r++) {
-        real s = 0.0;
-        for (int c = 0; c < cols; c++) out_m[r * cols + c] = 0.0;
+        real s = 0.0, *restrict out = out_m + r * cols;
+        for (int c = 0; c < cols; c++) out[c] = 0.0;
         for (int i = 0; i < LD_N; i++) {
-            const real b = B[i * LD_P + r];
+            const real b = B[i * LD_P + r], *y = Y + i * ldy;
             if (b == 0.0) continue;
             s += b * v[i];
-            for (int c = 0; c < cols; c++) out_m[r * cols + c] += b * Y[i * ldy + c];
+            if (pat)
+                for (int e = pat->ptr[i]; e < pat->ptr[i + 1]; e++) out[pat->col[e]] += b * y[pat->col[e]];
+            else
+                for (int c = 0; c < cols; c++) out[c] += b * y[c];
         }
         out_v[r] = s;
     }
@@ -505,7 +509,7 @@ static void R(null_solve)(R(ld_work_t) *work, const R(ld_factor_t) *F, const rea
     for (int i = 0; i < LD_M; i++) d[dep_u[i]] = r[i];
     R(mv)(LD_PATTERN(M), work->acc.M, d, NULL, rest);
     for (int i = 0; i < LD_N; i++) rest[i] = f[i] - rest[i];
-    R(project)(B, NULL, 0, 0, rest, NULL, a);
+    R(project)(B, NULL, NULL, 0, 0, rest, NULL, a);
     R(lu_solve)(LD_P, work->acc.A, work->acc.piv, a, 1, 1);
     for (int i = 0; i < LD_N; i++) {
         real v = d[i];
@@ -543,7 +547,7 @@ static int R(accelerations_null)(R(ld_work_t) *work, const real *q, const real *
         for (int e = pm->ptr[i]; e < pm->ptr[i + 1]; e++)
             for (int c = 0; c < LD_P; c++) MB[i * LD_P + c] += M[i * LD_N + pm->col[e]] * B[pm->col[e] * LD_P + c];
     }
-    R(project)(B, MB, LD_P, LD_P, f, A, scratch);          /* BᵀMB into A */
+    R(project)(B, NULL, MB, LD_P, LD_P, f, A, scratch);          /* BᵀMB into A */
     if (R(lu)(LD_P, A, work->acc.piv)) return LD_SINGULAR;
     for (int i = 0; i < LD_M; i++) rho[i] = -bias[i];
     R(null_solve)(work, F, B, ind_u, dep_u, f, rho, ud);
@@ -597,7 +601,7 @@ static int R(accelerations)(R(ld_work_t) *work, const real *q, const real *u, re
         f[i] = -h[i];
         for (int j = 0; j < LD_K; j++) f[i] += Q[i * SZ(LD_K) + j] * tau[j];
     }
-    R(project)(B, M, LD_N, LD_N, f, A, ud);
+    R(project)(B, NULL, M, LD_N, LD_N, f, A, ud);
     for (int i = 0; i < LD_M; i++) {
         for (int c = 0; c < LD_N; c++) A[(LD_P + i) * LD_N + c] = J[i * LD_N + c];
         ud[LD_P + i] = -bias[i];

@@ -40,6 +40,10 @@ import numpy as np
 
 NATIVE_GROUPS = ("position", "velocity", "bias", "dynamics")
 PRECISE_GROUPS = ("position", "velocity", "dynamics")        # the ones chain.c evaluates
+# Groups printed again with their first outputs only, for a caller that reads no more: name ->
+# (group, outputs).  The inverse dynamics reads M, h, Q and J of the dynamics group; without J̇u + ẇ,
+# V and wk its C compiler drops what only those need (2RSS+PPaP ID 0.95x).
+SUBGROUPS = {"dynamics_id": ("dynamics", 4)}
 
 
 # The helpers the shared printer (loopdyn.compile._Printer) calls where Python and C have no
@@ -87,6 +91,17 @@ def c_function(name: str, g, args: dict) -> str:
     return "\n".join(lines + body + ["}", ""])
 
 
+def c_functions(name: str, g, args: dict) -> dict:
+    """:func:`c_function` of a group and of its :data:`SUBGROUPS`, by name."""
+    out = {name: c_function(name, g, args)}
+    for sub, (of, k) in SUBGROUPS.items():
+        if of == name:
+            first = SimpleNamespace(shapes=g.shapes[:k], repl=g.repl,
+                                    **dict(zip(("where", "reduced"), zip(*[(w, e) for w, e in zip(g.where, g.reduced) if w[0] < k]))))
+            out[sub] = c_function(sub, first, args)
+    return out
+
+
 def _declaration(name: str, args, outputs: int) -> str:
     """The first line of a group's definition: its arguments (names), then ``outputs`` pointers."""
     params = [{"t": "real t", "p": "const double *p"}.get(a, f"const real *{a}") for a in args]
@@ -96,7 +111,8 @@ def _declaration(name: str, args, outputs: int) -> str:
 
 # The arguments and the number of outputs of each group the runtime calls (loopdyn.compile):
 # what unit 2 needs of the groups, known before any is generated.
-_GROUPS = {"position": ("qtp", 2), "velocity": ("qtp", 4), "bias": ("qutp", 1), "dynamics": ("qutp", 7)}
+_GROUPS = {"position": ("qtp", 2), "velocity": ("qtp", 4), "bias": ("qutp", 1), "dynamics": ("qutp", 7),
+           "dynamics_id": ("qutp", 4)}
 
 
 def _stub(name: str) -> str:
@@ -120,7 +136,7 @@ def patterns(g) -> dict:
 # The matrices the sparse path reads by pattern: name -> (group, output index), the union over
 # the groups that write it (J and V come from the velocity and the dynamics groups alike).
 _PATTERNS = {"J": (("velocity", 0), ("dynamics", 3)), "Phi": (("position", 1),), "M": (("dynamics", 0),),
-             "V": (("velocity", 2), ("dynamics", 5))}
+             "V": (("velocity", 2), ("dynamics", 5)), "Q": (("dynamics", 2),)}
 # The sparse path is chosen from this many coordinates on, where J and M are at most this dense.
 # Measured in one process, interleaved, one thread (sparse / dense): 2RSS+PPaP (n = 11, J 28 %,
 # M 15 % nonzero) ID 0.87, IK 0.81, RHS along its motion 0.74, 1 s of simulation 0.80; the Delta
@@ -162,7 +178,7 @@ def _sparsity(model, stored: dict | None) -> list:
     nonzero = {name: set().union(*(stored[g][k] for g, k in where)) for name, where in _PATTERNS.items()} \
         if stored else None
     sparse = bool(nonzero) and sparse_path(model, nonzero)
-    rows = {"J": model.m, "Phi": model.m_h, "M": model.n, "V": model.n}
+    rows = {"J": model.m, "Phi": model.m_h, "M": model.n, "V": model.n, "Q": model.n}
     lines = ["typedef struct { const int *ptr, *col; } ld_pattern_t;   /* a matrix's nonzeros, CSR */",
              f"#define LD_SPARSE {int(sparse)}", "#if LD_SPARSE",
              "#define LD_CLEAR(o, zero, size) ((void)(o))", "#define LD_ALLOC(size) calloc(1, size)",
@@ -231,7 +247,7 @@ def c_source(model, functions: dict, stored: dict | None = None) -> str:
     line before :data:`UNITS_END` names the latter's digest (:func:`runtime_of` reads it)."""
     dims, sparsity = (model.n, model.m, model.m_h, model.k), _sparsity(model, stored)
     source = _source("model " + model.name.replace("*/", ""), dims, sparsity, functions)
-    same = all(_prototype(functions[g]) == _prototype(_stub(g)) for g in NATIVE_GROUPS)
+    same = all(_prototype(functions[g]) == _prototype(_stub(g)) for g in _GROUPS)
     if not (same and source.endswith(UNITS_END + "\n")):
         return source
     runtime = runtime_unit(*dims, sparsity=sparsity if _SPARSE in sparsity else None)
@@ -284,7 +300,7 @@ def _source(title: str, dims, sparsity: list, functions: dict) -> str:
     units = evaluate is not None and inputs is not None
     if not units:                                              # the runtime changed shape: one unit only
         head.append("#if LD_UNIT\n#error this source has no units\n#endif")
-    double = NATIVE_GROUPS
+    double = [*NATIVE_GROUPS, *SUBGROUPS]
     head += ["#define real double", "#define R(name) name", "#define REAL_EPSILON DBL_EPSILON", "#define LD_GROUP",
              "#define LD_INLINE LD_HOT", _PRECISION_HELPERS, "#if LD_UNIT == 0\n#define LD_LINK static\n#else\n#define LD_LINK LD_INTERNAL\n#endif",
              "#if LD_UNIT != 2", *(functions[g] for g in double),

@@ -122,7 +122,7 @@ static double norm1(int n, const double *A)
 
 /* --- inverse dynamics over N samples: Bᵀ Q τ = Bᵀ (M u̇ + h), eq. (19) ----------------------------- */
 typedef struct {
-    double M[LD_N * LD_N], h[LD_N], Q[SZ(LD_N * LD_K)], J[SZ(LD_M * LD_N)], bias[SZ(LD_M)], V[LD_N * LD_N], wk[LD_N];
+    double M[LD_N * LD_N], h[LD_N], Q[SZ(LD_N * LD_K)], J[SZ(LD_M * LD_N)];
     double X[SZ(LD_M * (LD_P + 1))], B[SZ(LD_N * LD_P)], A[SZ(LD_P * LD_P)], Ainv[SZ(LD_P * LD_P)], r[LD_N];
     int piv[SZ(LD_P)];
     ld_factor_t F;
@@ -133,8 +133,7 @@ static int inverse_dynamics(ld_id_work_t *w, int N, const double *t, const doubl
                             const double *ud, const int *ind_u, const int *dep_u, double growth_limit,
                             double cond_limit, double *tau, double *cond, double *growth_out, double *sign_out, int *bad)
 {
-    double *restrict M = w->M, *restrict h = w->h, *restrict Q = w->Q, *restrict J = w->J, *restrict bias = w->bias;
-    double *restrict V = w->V, *restrict wk = w->wk, *restrict X = w->X;
+    double *restrict M = w->M, *restrict h = w->h, *restrict Q = w->Q, *restrict J = w->J, *restrict X = w->X;
     double *restrict B = w->B, *restrict A = w->A, *restrict Ainv = w->Ainv, *restrict r = w->r;
     int *piv = w->piv;
     if (LD_K != LD_P) return LD_FAILED;
@@ -142,14 +141,14 @@ static int inverse_dynamics(ld_id_work_t *w, int N, const double *t, const doubl
         const double *qs = q + s * LD_N, *us = u + s * LD_N, *uds = ud + s * LD_N;
         double growth = 0.0;
         *bad = s;
-        ld_dynamics(qs, us, t[s], w->p, M, h, Q, J, bias, V, wk);
+        ld_dynamics_id(qs, us, t[s], w->p, M, h, Q, J);
         if (LD_M && eliminate(LD_PATTERN(J), LD_M, J, NULL, ind_u, dep_u, X, &growth, &w->F)) return LD_SINGULAR;
         growth_out[s] = LD_M ? growth : 1.0;
         sign_out[s] = LD_M ? factor_sign(&w->F) : 1.0;
         if (!(growth < growth_limit)) return LD_CONDITION;
         spread(X, ind_u, dep_u, B, NULL);
         mv(LD_PATTERN(M), M, uds, h, r);
-        project(B, Q, LD_P, SZ(LD_K), r, A, tau + s * SZ(LD_K));
+        project(B, LD_PATTERN(Q), Q, LD_P, SZ(LD_K), r, A, tau + s * SZ(LD_K));
         /* 1-norm condition number of BᵀQ from its explicit inverse (p is small) */
         const double norm_a = norm1(LD_P, A);
         if (lu(LD_P, A, piv)) { cond[s] = INFINITY; return LD_CONDITION; }
@@ -410,7 +409,7 @@ static int computed_torque(struct ld_law_work *w, double t, const double *q, con
     if (LD_M) factor_solve(&w->F, rhs);
     for (int i = 0; i < LD_M; i++) ud[dep[i]] = rhs[i];
     mv(LD_PATTERN(M), w->M, ud, w->h, r);
-    project(w->B, w->Q, LD_P, SZ(LD_K), r, w->A, tau);
+    project(w->B, LD_PATTERN(Q), w->Q, LD_P, SZ(LD_K), r, w->A, tau);
     if (lu(LD_P, w->A, w->piv)) return LD_SINGULAR;
     lu_solve(LD_P, w->A, w->piv, tau, 1, 1);
     return isfinite(max_abs(LD_P, tau)) ? LD_OK : LD_SINGULAR;
