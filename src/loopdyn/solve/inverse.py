@@ -139,9 +139,13 @@ def _kinematics(model, times, q, u, ud, ind, flags, allow_limits, res=None) -> K
 def _first_violation(kind, names, units, x, lo, hi, times, allow) -> np.ndarray:
     """(N,) samples where a column of ``x`` (N, c) leaves [lo, hi]; the first one raises
     :class:`LimitError` unless ``allow``."""
-    bad = (x < lo) | (x > hi)
-    if bad.any() and not allow:
+    bounded = np.flatnonzero(np.isfinite(lo) | np.isfinite(hi))
+    bad = (x[:, bounded] < lo[bounded]) | (x[:, bounded] > hi[bounded])
+    if not bad.any():           # the common case first: a row-wise any over a few columns costs more
+        return np.zeros(len(x), bool)         # than the comparisons (10,000 x 3: 0.2 ms)
+    if not allow:
         i, j = np.argwhere(bad)[0]
+        j = bounded[j]
         raise LimitError(kind, names[j], x[i, j], (lo[j], hi[j]), int(i), float(times[i]), units[j])
     return bad.any(axis=-1)
 
