@@ -453,24 +453,35 @@ LD_KERNEL static void R(spread)(const real *X, const int *ind, const int *dep, r
 
 /* Bᵀ Y (LD_P x cols, into out_m) and Bᵀ v (LD_P, into out_v) for Y (LD_N x cols, row stride ldy):
  * the projections onto the independent motions in eq. (19) and (20); B's zeros are skipped, and
- * Y's where its pattern pat is given (Q on the sparse path; NULL: Y read whole). */
-LD_KERNEL static void R(project)(const real *B, const ld_pattern_t *pat, const real *Y, int cols, int ldy,
-                                 const real *v, real *out_m, real *out_v)
+ * Y's where its pattern pat is given (Q on the sparse path; NULL: Y read whole).  Each row of
+ * out_m is summed in acc, which the compiler keeps in registers where cols is a small constant
+ * (project() below): summed in out_m, each term waited for the store of the one before. */
+static LD_INLINE void R(project_rows)(const real *restrict B, const ld_pattern_t *pat, const real *restrict Y,
+                                      const int cols, int ldy, const real *restrict v, real *restrict out_m,
+                                      real *restrict out_v)
 {
     for (int r = 0; r < LD_P; r++) {
-        real s = 0.0, *restrict out = out_m + r * cols;
-        for (int c = 0; c < cols; c++) out[c] = 0.0;
+        real s = 0.0, acc[LD_N];
+        for (int c = 0; c < cols; c++) acc[c] = 0.0;
         for (int i = 0; i < LD_N; i++) {
             const real b = B[i * LD_P + r], *y = Y + i * ldy;
             if (b == 0.0) continue;
             s += b * v[i];
             if (pat)
-                for (int e = pat->ptr[i]; e < pat->ptr[i + 1]; e++) out[pat->col[e]] += b * y[pat->col[e]];
+                for (int e = pat->ptr[i]; e < pat->ptr[i + 1]; e++) acc[pat->col[e]] += b * y[pat->col[e]];
             else
-                for (int c = 0; c < cols; c++) out[c] += b * y[c];
+                for (int c = 0; c < cols; c++) acc[c] += b * y[c];
         }
+        for (int c = 0; c < cols; c++) out_m[r * cols + c] = acc[c];
         out_v[r] = s;
     }
+}
+
+LD_KERNEL static void R(project)(const real *B, const ld_pattern_t *pat, const real *Y, int cols, int ldy,
+                                 const real *v, real *out_m, real *out_v)
+{
+    if (cols == LD_P && !pat) R(project_rows)(B, NULL, Y, LD_P, ldy, v, out_m, out_v);    /* BᵀMB, eq. (20) */
+    else R(project_rows)(B, pat, Y, cols, ldy, v, out_m, out_v);
 }
 
 /* out = add + A x for an LD_N x LD_N matrix A (q̇ = V u + wk, r = M u̇ + h; add may be NULL), over
@@ -499,7 +510,7 @@ static void R(mv)(const ld_pattern_t *pat, const real *A, const real *x, const r
 /* u̇ = B a + d̄ solving the stacked system [BᵀM; J] u̇ = [Bᵀ f; ρ] in null-space form: d̄_dep = Ĵ⁻¹ρ,
  * d̄_ind = 0 (a particular solution of the constraint rows) and (BᵀMB) a = Bᵀ(f - M d̄), BᵀMB
  * factored in work->acc.A.  F: the factors of Ĵ that B was made from. */
-static void R(null_solve)(R(ld_work_t) *work, const R(ld_factor_t) *F, const real *B, const int *ind_u,
+LD_KERNEL static void R(null_solve)(R(ld_work_t) *work, const R(ld_factor_t) *F, const real *B, const int *ind_u,
                           const int *dep_u, const real *f, const real *rho, real *ud)
 {
     real *restrict d = work->acc.d, *restrict rest = work->acc.Md, *restrict r = work->acc.r, a[SZ(LD_P)];
@@ -524,7 +535,7 @@ static void R(null_solve)(R(ld_work_t) *work, const R(ld_factor_t) *F, const rea
  * BᵀMB), the stacked LU's like g (the 2RSS+PPaP at g = 1e8: 1.6e-5 relative unrefined, 2e-12
  * refined, the dense path's stacked LU 1e-11).  F: the factors of Ĵ that B was made from, g its
  * growth (both ignored when B is NULL: made here). */
-static int R(accelerations_null)(R(ld_work_t) *work, const real *q, const real *u, real t, const real *tau,
+LD_KERNEL static int R(accelerations_null)(R(ld_work_t) *work, const real *q, const real *u, real t, const real *tau,
                                  const int *ind_u, const int *dep_u, const real *B, const R(ld_factor_t) *F,
                                  real g, real *qd, real *ud)
 {
@@ -540,12 +551,16 @@ static int R(accelerations_null)(R(ld_work_t) *work, const real *q, const real *
         R(spread)(X, ind_u, dep_u, Bs, NULL);
         B = Bs, F = &work->acc.F;
     }
-    for (int i = 0; i < LD_N; i++) {
-        f[i] = -h[i];
-        for (int j = 0; j < LD_K; j++) f[i] += Q[i * SZ(LD_K) + j] * tau[j];
-        for (int c = 0; c < LD_P; c++) MB[i * LD_P + c] = 0.0;
-        for (int e = pm->ptr[i]; e < pm->ptr[i + 1]; e++)
-            for (int c = 0; c < LD_P; c++) MB[i * LD_P + c] += M[i * LD_N + pm->col[e]] * B[pm->col[e] * LD_P + c];
+    for (int i = 0; i < LD_N; i++) {      /* summed in registers (see project_rows) */
+        real v = -h[i], acc[SZ(LD_P)];
+        for (int j = 0; j < LD_K; j++) v += Q[i * SZ(LD_K) + j] * tau[j];
+        f[i] = v;
+        for (int c = 0; c < LD_P; c++) acc[c] = 0.0;
+        for (int e = pm->ptr[i]; e < pm->ptr[i + 1]; e++) {
+            const real m = M[i * LD_N + pm->col[e]], *b = B + pm->col[e] * LD_P;
+            for (int c = 0; c < LD_P; c++) acc[c] += m * b[c];
+        }
+        for (int c = 0; c < LD_P; c++) MB[i * LD_P + c] = acc[c];
     }
     R(project)(B, NULL, MB, LD_P, LD_P, f, A, scratch);          /* BᵀMB into A */
     if (R(lu)(LD_P, A, work->acc.piv)) return LD_SINGULAR;
