@@ -31,7 +31,7 @@ LD_KERNEL static LD_INLINE int R(lu)(int n, real *a, int *piv)
  * stride ldb >= nrhs). */
 LD_KERNEL static LD_INLINE void R(lu_solve)(int n, const real *a, const int *piv, real *b, int nrhs, int ldb)
 {
-    for (int k = 0; k < n; k++)
+    for (int k = 0; k < n - 1; k++)        /* piv[n - 1] is n - 1 (which a strict build cannot tell) */
         if (piv[k] != k)
             for (int j = 0; j < nrhs; j++) { real s = b[k * ldb + j]; b[k * ldb + j] = b[piv[k] * ldb + j]; b[piv[k] * ldb + j] = s; }
     for (int i = 1; i < n; i++)
@@ -99,14 +99,18 @@ LD_MAYBE_UNUSED static real R(row_scale)(const real *row)
 
 #if LD_SPARSE && !defined(LD_PLAN_DEFINED)      /* once, whatever the precision */
 #define LD_PLAN_DEFINED
-/* The columns of a dependent block in the order of their first appearance down its rows, which
- * makes Ĵ of a loop-structured mechanism banded (its rows come loop by loop), or of their last
- * where that band is the cheaper (the 2RSS+PPaP: its platform's coordinates, in every loop, then
- * come last, kl 6 -> 2): kl and ku its lower and upper bandwidths in that order, and Ĵ stored by
- * rows of its band and fill (LAPACK's gbtrf layout by rows): entry (i, j) at i * ld + j - i + kl,
- * ld = 2 kl + ku + 1.  Made for one
- * partition at its first use and checked at each (the partition is chosen at run time): any
- * partition works, a wide band only costs more (kl = ku = rows - 1 is the dense LU). */
+/* The rows and columns of a dependent block Ĵ in an order that makes it banded: kl and ku its lower
+ * and upper bandwidths in that order, and Ĵ stored by rows of its band and fill (LAPACK's gbtrf
+ * layout by rows): entry (i, j) at i * ld + j - i + kl, ld = 2 kl + ku + 1.  The order is the
+ * cheapest band (LU and solves) of two kinds: the rows as they come (loop by loop) with the
+ * columns in the order of their first appearance down them, or of their last (a platform's
+ * coordinates, in every loop, then come after the loops' own); and rows and columns together in
+ * the order a breadth-first search from one row meets them (Cuthill-McKee on the graph of rows
+ * and columns, from every row, forwards and reversed), the columns then again by first or last
+ * appearance.  The 2RSS+PPaP's integrated partition: kl, ku 2, 5 -> 1, 3; the N four-bar's 2, 1 ->
+ * 0, 3 (Ĵ triangular).  Ties keep the first kind.  Made for one partition at its first use and
+ * checked at each (the partition is chosen at run time): any partition works, a wide band only
+ * costs more (kl = ku = rows - 1 is the dense LU). */
 typedef struct {
     const ld_pattern_t *pat;
     int made, rows, has_ind, kl, ku, ld;
@@ -114,8 +118,9 @@ typedef struct {
     int slot[LD_N];          /* coordinate c: its column of Ĵ (>= 0), or -1 - j for ind[j] */
     int order[SZ(LD_M)];     /* Ĵ's column s: its index in dep */
     int to[SZ(LD_NNZ)];      /* nonzero e of the pattern: its place in the band (>= 0), or -1 - its
-                              * place in [A_ind | w] (rows x (nind + 1)) */
-    double sign;             /* of the column permutation (det Ĵ in dep's order has sign * this) */
+                              * place in [A_ind | w] (rows x (nind + 1), Ĵ's rows) */
+    double sign;             /* of the two permutations (det Ĵ in dep's order has sign * this) */
+    int row[SZ(LD_M)];       /* the pattern's row i: its row of Ĵ */
 } ld_plan_t;
 
 static int plan_fits(const ld_plan_t *P, const ld_pattern_t *pat, int rows, const int *ind, const int *dep)
@@ -125,64 +130,153 @@ static int plan_fits(const ld_plan_t *P, const ld_pattern_t *pat, int rows, cons
     return !ind || !memcmp(P->ind, ind, sizeof(int) * (LD_N - rows));
 }
 
-/* kl and ku of Ĵ with its columns at P->slot. */
-static void plan_bands(ld_plan_t *P, const ld_pattern_t *pat, int rows)
+/* The cost of the band with rows at P->row and columns at P->slot (LU and solves; kl, ku set). */
+static int plan_cost(ld_plan_t *P, const ld_pattern_t *pat, int rows)
 {
     P->kl = P->ku = 0;
     for (int i = 0; i < rows; i++)
         for (int e = pat->ptr[i]; e < pat->ptr[i + 1]; e++) {
-            const int s = P->slot[pat->col[e]];
+            const int s = P->slot[pat->col[e]], r = P->row[i];
             if (s < 0) continue;
-            P->kl = i - s > P->kl ? i - s : P->kl;
-            P->ku = s - i > P->ku ? s - i : P->ku;
+            P->kl = r - s > P->kl ? r - s : P->kl;
+            P->ku = s - r > P->ku ? s - r : P->ku;
         }
+    return rows * P->kl * (P->kl + P->ku + 1) + (LD_N - rows + 1) * rows * (2 * P->kl + P->ku + 1);
 }
 
-/* Ĵ's columns (P->slot of dep) in the order of their first appearance down the rows (by_last 0)
- * or of their last (1: a column every loop holds, as a platform's coordinates, then comes after
- * the loops' own and the lower band stays narrow). */
-static void plan_order(ld_plan_t *P, const ld_pattern_t *pat, int rows, const int *dep, int by_last)
+/* dep's coordinates marked in P->slot (-2 - LD_N - j for dep[j]): the columns not placed yet. */
+static void plan_unplace(ld_plan_t *P, int rows, const int *dep)
+{
+    for (int j = 0; j < rows; j++) P->slot[dep[j]] = -2 - LD_N - j;
+}
+
+/* Ĵ's columns in the order of their first appearance down its rows (by_last 0) or of their last,
+ * ties in the order they have (prev[s]: the index in dep of column s; NULL: dep's order). */
+static void plan_columns(ld_plan_t *P, const ld_pattern_t *pat, int rows, const int *dep, int by_last,
+                         const int *prev)
 {
     int key[SZ(LD_M)], next = 0;
-    for (int j = 0; j < rows; j++) key[j] = -1, P->slot[dep[j]] = -2 - LD_N - j;     /* dep[j], marked */
+    plan_unplace(P, rows, dep);
+    for (int j = 0; j < rows; j++) key[j] = -1;
     for (int i = 0; i < rows; i++)
         for (int e = pat->ptr[i]; e < pat->ptr[i + 1]; e++) {
-            const int j = -2 - LD_N - P->slot[pat->col[e]];
-            if (j >= 0 && (by_last || key[j] < 0)) key[j] = i;
+            const int j = -2 - LD_N - P->slot[pat->col[e]], r = P->row[i];
+            if (j >= 0 && (key[j] < 0 || (by_last ? r > key[j] : r < key[j]))) key[j] = r;
         }
-    for (int r = 0; r <= rows; r++)             /* stable by key; a column no row holds (Ĵ singular) last */
-        for (int j = 0; j < rows; j++)
-            if (key[j] == (r < rows ? r : -1)) P->slot[dep[j]] = next++;
+    int start[SZ(LD_M) + 1] = {0};              /* stable by key (a counting sort); a column no row holds
+                                                 * (Ĵ singular) last */
+    for (int j = 0; j < rows; j++) start[key[j] < 0 ? rows : key[j]]++;
+    for (int r = 0; r <= rows; r++) {
+        const int count = start[r];
+        start[r] = next, next += count;
+    }
+    for (int s = 0; s < rows; s++) {
+        const int j = prev ? prev[s] : s;
+        P->slot[dep[j]] = start[key[j] < 0 ? rows : key[j]]++;
+    }
 }
 
+/* Rows (P->row) and columns (P->slot) in the order a breadth-first search from row start meets
+ * them: a row's columns not yet met, then those columns' rows not yet met (a row or column the
+ * search does not reach comes after, in index order); reversed with reverse. */
+static void plan_search(ld_plan_t *P, const ld_pattern_t *pat, int rows, const int *dep, const int *colptr,
+                        const int *colrow, int start, int reverse)
+{
+    int rq[SZ(LD_M)], cq[SZ(LD_M)], nr = 0, nc = 0, head = 0;
+    plan_unplace(P, rows, dep);
+    for (int i = 0; i < rows; i++) P->row[i] = -1;
+    while (nr < rows) {
+        if (head == nr) {                              /* the next row not met yet starts a new search */
+            int i = start;
+            while (P->row[i] >= 0) i = (i + 1) % rows;
+            P->row[i] = nr, rq[nr++] = i;
+        }
+        const int i = rq[head++], c0 = nc;
+        for (int e = pat->ptr[i]; e < pat->ptr[i + 1]; e++) {
+            const int j = -2 - LD_N - P->slot[pat->col[e]];
+            if (j >= 0) cq[nc] = j, P->slot[dep[j]] = nc++;
+        }
+        for (int s = c0; s < nc; s++)                  /* the rows of the columns just placed */
+            for (int k = colptr[cq[s]]; k < colptr[cq[s] + 1]; k++)
+                if (P->row[colrow[k]] < 0) P->row[colrow[k]] = nr, rq[nr++] = colrow[k];
+    }
+    for (int j = 0; j < rows; j++)
+        if (P->slot[dep[j]] < -1) P->slot[dep[j]] = nc++;
+    if (reverse) {
+        for (int i = 0; i < rows; i++) P->row[i] = rows - 1 - P->row[i];
+        for (int j = 0; j < rows; j++) P->slot[dep[j]] = rows - 1 - P->slot[dep[j]];
+    }
+}
+
+/* Candidate k of plan_make(): 0, 1 the rows as they come, the columns by first / last appearance;
+ * 2 + 6 start + 3 reverse + c the search from row start (reversed or not), its own columns (c = 2)
+ * or those by first / last appearance (c = 0, 1). */
+static void plan_candidate(ld_plan_t *P, const ld_pattern_t *pat, int rows, const int *dep, const int *colptr,
+                           const int *colrow, int k)
+{
+    int prev[SZ(LD_M)];
+    if (k < 2) {
+        for (int i = 0; i < rows; i++) P->row[i] = i;
+        plan_columns(P, pat, rows, dep, k, NULL);
+        return;
+    }
+    plan_search(P, pat, rows, dep, colptr, colrow, (k - 2) / 6, ((k - 2) / 3) % 2);
+    for (int j = 0; j < rows; j++) prev[P->slot[dep[j]]] = j;
+    if ((k - 2) % 3 < 2) plan_columns(P, pat, rows, dep, (k - 2) % 3, prev);
+}
+
+/* The sign of a permutation of 0 .. n-1 (p[i] the image of i) from its cycles. */
+static double perm_sign(int n, const int *p)
+{
+    int seen[SZ(LD_M)] = {0}, cycles = 0;
+    for (int j = 0; j < n; j++) {
+        if (seen[j]) continue;
+        cycles++;
+        for (int k = j; !seen[k]; k = p[k]) seen[k] = 1;
+    }
+    return (n - cycles) % 2 ? -1.0 : 1.0;
+}
+
+/* not inlined into band_fill(), which runs at every sample and plan_make() once a partition: inlined,
+ * its search took the registers of band_fill()'s loop (2RSS+PPaP batched RHS 1.07-1.11x) */
+#if defined(__GNUC__)
+__attribute__((noinline))
+#endif
 static void plan_make(ld_plan_t *P, const ld_pattern_t *pat, int rows, const int *ind, const int *dep)
 {
     const int cols = LD_N - rows + 1;
-    int cycles = 0, seen[SZ(LD_M)], cost[2];
+    int colptr[SZ(LD_M) + 1] = {0}, colrow[SZ(LD_NNZ)] = {0}, fill[SZ(LD_M)], best = -1, choice = 0;
     P->pat = pat, P->rows = rows, P->has_ind = ind != NULL;
     for (int c = 0; c < LD_N; c++) P->slot[c] = -1;                /* independent, ind not given */
     for (int j = 0; ind && j < LD_N - rows; j++) P->ind[j] = ind[j], P->slot[ind[j]] = -1 - j;
     for (int j = 0; j < rows; j++) P->dep[j] = dep[j];
-    for (int by_last = 0; by_last < 2; by_last++) {          /* the cheaper band, ties to the first */
-        plan_order(P, pat, rows, dep, by_last);
-        plan_bands(P, pat, rows);
-        cost[by_last] = rows * P->kl * (P->kl + P->ku + 1) + cols * rows * (2 * P->kl + P->ku + 1);   /* LU, solves */
+    plan_unplace(P, rows, dep);                    /* the rows of each column, for the search */
+    for (int i = 0; i < rows; i++)
+        for (int e = pat->ptr[i]; e < pat->ptr[i + 1]; e++) {
+            const int j = -2 - LD_N - P->slot[pat->col[e]];
+            if (j >= 0) colptr[j + 1]++;
+        }
+    for (int j = 0; j < rows; j++) colptr[j + 1] += colptr[j], fill[j] = colptr[j];
+    for (int i = 0; i < rows; i++)
+        for (int e = pat->ptr[i]; e < pat->ptr[i + 1]; e++) {
+            const int j = -2 - LD_N - P->slot[pat->col[e]];
+            if (j >= 0) colrow[fill[j]++] = i;
+        }
+    for (int k = 0; k < 2 + 6 * rows; k++) {      /* the candidates, then the cheapest again */
+        plan_candidate(P, pat, rows, dep, colptr, colrow, k);
+        const int cost = plan_cost(P, pat, rows);
+        if (best < 0 || cost < best) best = cost, choice = k;
     }
-    plan_order(P, pat, rows, dep, cost[1] < cost[0]);
-    plan_bands(P, pat, rows);
-    for (int j = 0; j < rows; j++) P->order[P->slot[dep[j]]] = j, seen[j] = 0;
+    plan_candidate(P, pat, rows, dep, colptr, colrow, choice);
+    plan_cost(P, pat, rows);
+    for (int j = 0; j < rows; j++) P->order[P->slot[dep[j]]] = j;
     P->ld = 2 * P->kl + P->ku + 1;
     for (int i = 0; i < rows; i++)
         for (int e = pat->ptr[i]; e < pat->ptr[i + 1]; e++) {
-            const int s = P->slot[pat->col[e]];
-            P->to[e] = s >= 0 ? i * P->ld + s - i + P->kl : -1 - (i * cols + (-1 - s));
+            const int s = P->slot[pat->col[e]], r = P->row[i];
+            P->to[e] = s >= 0 ? r * P->ld + s - r + P->kl : -1 - (r * cols + (-1 - s));
         }
-    for (int j = 0; j < rows; j++) {               /* the permutation's sign from its cycles */
-        if (seen[j]) continue;
-        cycles++;
-        for (int k = j; !seen[k]; k = P->order[k]) seen[k] = 1;
-    }
-    P->sign = (rows - cycles) % 2 ? -1.0 : 1.0;
+    P->sign = perm_sign(rows, P->order) * perm_sign(rows, P->row);
     P->made = 1;
 }
 /* the largest scratch of eliminate(): rows x (nind + 1) for J or for ∂f/∂q */
@@ -284,7 +378,7 @@ static void R(band_fill)(R(ld_factor_t) *f, const ld_pattern_t *pat, int rows, c
             if (to >= 0) f->band[to] = sc * a[pat->col[e]];
             else if (Y) Y[-1 - to] = -sc * a[pat->col[e]];
         }
-        if (Y && w) Y[i * cols + cols - 1] = -sc * w[i];
+        if (Y && w) Y[P->row[i] * cols + cols - 1] = -sc * w[i];
     }
 }
 
@@ -403,7 +497,7 @@ LD_MAYBE_UNUSED static void R(factor_solve)(const R(ld_factor_t) *F, real *b)
     for (int i = 0; i < F->n; i++) b[i] *= F->sc[i];
 #if LD_SPARSE
     real y[SZ(LD_M)];
-    for (int i = 0; i < F->n; i++) y[i] = b[i];
+    for (int i = 0; i < F->n; i++) y[F->plan.row[i]] = b[i];
     R(band_solve)(F, y, 1, 1);
     R(band_unpermute)(F, y, 1, b);
 #else
@@ -667,8 +761,9 @@ static int R(newton)(R(ld_work_t) *work, real *q, real t, const int *dep_q, real
 #if LD_SPARSE
         (void)piv;
         if (R(band_lu)(F)) return LD_NEWTON;
-        R(band_solve)(F, f, 1, 1);
-        for (int s = 0; s < LD_MH; s++) q[dep_q[F->plan.order[s]]] -= f[s];
+        for (int i = 0; i < LD_MH; i++) F->tmp[F->plan.row[i]] = f[i];      /* in Ĵ's rows */
+        R(band_solve)(F, F->tmp, 1, 1);
+        for (int s = 0; s < LD_MH; s++) f[s] = F->tmp[s], q[dep_q[F->plan.order[s]]] -= f[s];
 #else
         if (R(lu)(LD_MH, A, piv)) return LD_NEWTON;
         R(lu_solve)(LD_MH, A, piv, f, 1, 1);
