@@ -208,9 +208,14 @@ static void plan_search(ld_plan_t *P, const ld_pattern_t *pat, int rows, const i
     }
 }
 
-/* Candidate k of plan_make(): 0, 1 the rows as they come, the columns by first / last appearance;
- * 2 + 6 start + 3 reverse + c the search from row start (reversed or not), its own columns (c = 2)
- * or those by first / last appearance (c = 0, 1). */
+/* The searches start from LD_PLAN_STARTS rows at most, spread over Ĵ (every row of the small
+ * models; the N = 40 four-bar's plan 0.7 -> 0.15 ms). */
+#define LD_PLAN_STARTS 16
+#define LD_PLAN_CANDIDATES(rows) (2 + 6 * ((rows) < LD_PLAN_STARTS ? (rows) : LD_PLAN_STARTS))
+
+/* Candidate k < LD_PLAN_CANDIDATES(rows) of plan_make(): 0, 1 the rows as they come, the columns
+ * by first / last appearance; 2 + 6 s + 3 reverse + c the search from start s (reversed or not),
+ * its own columns (c = 2) or those by first / last appearance (c = 0, 1). */
 static void plan_candidate(ld_plan_t *P, const ld_pattern_t *pat, int rows, const int *dep, const int *colptr,
                            const int *colrow, int k)
 {
@@ -220,7 +225,8 @@ static void plan_candidate(ld_plan_t *P, const ld_pattern_t *pat, int rows, cons
         plan_columns(P, pat, rows, dep, k, NULL);
         return;
     }
-    plan_search(P, pat, rows, dep, colptr, colrow, (k - 2) / 6, ((k - 2) / 3) % 2);
+    const int starts = (LD_PLAN_CANDIDATES(rows) - 2) / 6;
+    plan_search(P, pat, rows, dep, colptr, colrow, (k - 2) / 6 * rows / starts, ((k - 2) / 3) % 2);
     for (int j = 0; j < rows; j++) prev[P->slot[dep[j]]] = j;
     if ((k - 2) % 3 < 2) plan_columns(P, pat, rows, dep, (k - 2) % 3, prev);
 }
@@ -262,7 +268,7 @@ static void plan_make(ld_plan_t *P, const ld_pattern_t *pat, int rows, const int
             const int j = -2 - LD_N - P->slot[pat->col[e]];
             if (j >= 0) colrow[fill[j]++] = i;
         }
-    for (int k = 0; k < 2 + 6 * rows; k++) {      /* the candidates, then the cheapest again */
+    for (int k = 0; k < LD_PLAN_CANDIDATES(rows); k++) {      /* the candidates, then the cheapest again */
         plan_candidate(P, pat, rows, dep, colptr, colrow, k);
         const int cost = plan_cost(P, pat, rows);
         if (best < 0 || cost < best) best = cost, choice = k;
