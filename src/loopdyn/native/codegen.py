@@ -42,7 +42,7 @@ NATIVE_GROUPS = ("position", "velocity", "bias", "dynamics")
 PRECISE_GROUPS = ("position", "velocity", "dynamics")        # the ones chain.c evaluates
 # Groups printed again with their first outputs only, for a caller that reads no more: name ->
 # (group, outputs).  The inverse dynamics reads M, h, Q and J of the dynamics group; without J̇u + ẇ,
-# V and wk its C compiler drops what only those need (2RSS+PPaP ID 0.95x).
+# V and wk its C compiler drops what only those need (2RSS+PPaP ID 0.95-0.97x).
 SUBGROUPS = {"dynamics_id": ("dynamics", 4)}
 
 
@@ -96,8 +96,9 @@ def c_functions(name: str, g, args: dict) -> dict:
     out = {name: c_function(name, g, args)}
     for sub, (of, k) in SUBGROUPS.items():
         if of == name:
-            first = SimpleNamespace(shapes=g.shapes[:k], repl=g.repl,
-                                    **dict(zip(("where", "reduced"), zip(*[(w, e) for w, e in zip(g.where, g.reduced) if w[0] < k]))))
+            kept = [i for i, (output, _) in enumerate(g.where) if output < k]
+            first = SimpleNamespace(shapes=g.shapes[:k], repl=g.repl, where=[g.where[i] for i in kept],
+                                    reduced=[g.reduced[i] for i in kept])
             out[sub] = c_function(sub, first, args)
     return out
 
