@@ -422,10 +422,10 @@ LD_KERNEL static int R(band_lu)(R(ld_factor_t) *f)
 }
 
 /* Solve with band_lu()'s factors for nrhs right-hand sides b (rows x nrhs, row stride ldb) in Ĵ's
- * row order; the solution comes out in the plan's column order.  The back substitution sums each
- * row in acc: in b, each term waited on the store of the one before (2RSS+PPaP ID 0.94x, batched
- * RHS 0.95x; the same arithmetic in the same order). */
-LD_KERNEL static void R(band_solve)(const R(ld_factor_t) *f, real *b, int nrhs, int ldb)
+ * rows; the solution comes out in the plan's column order.  The back substitution sums each row in
+ * acc: in b, each term waited on the store of the one before (2RSS+PPaP ID 0.94x, batched RHS
+ * 0.95x; the same arithmetic in the same order).  Inlined into band_solve() below. */
+static LD_INLINE void R(band_solve_n)(const R(ld_factor_t) *f, real *b, const int nrhs, const int ldb)
 {
     const int n = f->n, kl = f->plan.kl, w = f->plan.kl + f->plan.ku, st = f->plan.ld - 1;
     const real *a = f->band + kl;
@@ -450,6 +450,17 @@ LD_KERNEL static void R(band_solve)(const R(ld_factor_t) *f, real *b, int nrhs, 
                 for (int j = 0; j < nrhs; j++) acc[j] -= ri[k] * b[k * ldb + j];
         for (int j = 0; j < nrhs; j++) bi[j] = acc[j] * f->dinv[i];   /* off the chain of divisions */
     }
+}
+
+/* band_solve_n() with the counts of eq. (12)'s right-hand sides as constants, LD_P (B) and LD_P + 1
+ * (B and d), the loops over them unrolled: 2RSS+PPaP ID 0.90-0.93x, the batched RHS and the
+ * simulation within 4 % either way; unit 2 0.05 s longer to compile (a constant count of one, for
+ * Newton and factor_solve, cost 0.4 s more). */
+LD_KERNEL static void R(band_solve)(const R(ld_factor_t) *f, real *b, int nrhs, int ldb)
+{
+    if (nrhs == LD_P && ldb == LD_P + 1) R(band_solve_n)(f, b, LD_P, LD_P + 1);
+    else if (nrhs == LD_P + 1 && ldb == LD_P + 1) R(band_solve_n)(f, b, LD_P + 1, LD_P + 1);
+    else R(band_solve_n)(f, b, nrhs, ldb);
 }
 
 /* Y (rows x cols, the plan's column order) into X (the same, dep's order). */
