@@ -106,9 +106,10 @@ LD_MAYBE_UNUSED static real R(row_scale)(const real *row)
  * columns in the order of their first appearance down them, or of their last (a platform's
  * coordinates, in every loop, then come after the loops' own); and rows and columns together in
  * the order a breadth-first search from one row meets them (Cuthill-McKee on the graph of rows
- * and columns, from every row, forwards and reversed), the columns then again by first or last
- * appearance.  The 2RSS+PPaP's integrated partition: kl, ku 2, 5 -> 1, 3; the N four-bar's 2, 1 ->
- * 0, 3 (Ĵ triangular).  Ties keep the first kind.  Made for one partition at its first use and
+ * and columns, from each row, forwards and reversed), with its own column order or the columns
+ * again by first or last appearance.  The 2RSS+PPaP's integrated partition: kl, ku 2, 5 -> 1, 3
+ * (its inverse dynamics' partition and the N four-bar's keep theirs: on the structural pattern
+ * no search is cheaper).  Ties keep the first kind.  Made for one partition at its first use and
  * checked at each (the partition is chosen at run time): any partition works, a wide band only
  * costs more (kl = ku = rows - 1 is the dense LU). */
 typedef struct {
@@ -209,7 +210,7 @@ static void plan_search(ld_plan_t *P, const ld_pattern_t *pat, int rows, const i
 }
 
 /* The searches start from LD_PLAN_STARTS rows at most, spread over Ĵ (every row of the small
- * models; the N = 40 four-bar's plan 0.7 -> 0.15 ms). */
+ * models; the N = 40 four-bar's plan 0.70 -> 0.24 ms). */
 #define LD_PLAN_STARTS 16
 #define LD_PLAN_CANDIDATES(rows) (2 + 6 * ((rows) < LD_PLAN_STARTS ? (rows) : LD_PLAN_STARTS))
 
