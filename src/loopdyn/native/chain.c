@@ -579,7 +579,7 @@ static LD_INLINE void R(project_rows)(const real *restrict B, const ld_pattern_t
         real s = 0.0, acc[LD_N];
         for (int c = 0; c < cols; c++) acc[c] = 0.0;
         for (int i = 0; i < LD_N; i++) {
-            const real b = B[i * LD_P + r], *y = Y + i * ldy;
+            const real b = B[i * LD_P + r], *y = Y ? Y + i * ldy : NULL;   /* Bᵀv alone: Y NULL, cols 0 */
             if (b == 0.0) continue;
             s += b * v[i];
             if (pat)
