@@ -464,15 +464,20 @@ LD_KERNEL static void R(band_solve)(const R(ld_factor_t) *f, real *b, int nrhs, 
     else R(band_solve_n)(f, b, nrhs, ldb);
 }
 
-/* Y (rows x cols, the plan's column order) into X (the same, dep's order). */
-static void R(band_unpermute)(const R(ld_factor_t) *f, const real *Y, int cols, real *X)
+/* Ĵ⁻¹ b in place for one right-hand side b (f->n) in the pattern's rows, already row-scaled: b
+ * placed in Ĵ's rows, solved, and the solution put back in dep's order (factor_solve, Newton).
+ * Inlined: a call of its own moved the batched RHS 1.08x (code placement; the same arithmetic). */
+static LD_INLINE void R(band_solve_scaled)(const R(ld_factor_t) *f, real *b)
 {
-    for (int s = 0; s < f->n; s++)
-        for (int c = 0; c < cols; c++) X[f->plan.order[s] * cols + c] = Y[s * cols + c];
+    real y[SZ(LD_M)];
+    for (int i = 0; i < f->n; i++) y[f->plan.row[i]] = b[i];
+    R(band_solve)(f, y, 1, 1);
+    for (int s = 0; s < f->n; s++) b[f->plan.order[s]] = y[s];
 }
 
-/* band_unpermute() of eliminate()'s solution, returning max |X| (NaN if X holds one, as max_abs)
- * with *growth = max |X[:, :cols - 1]| in the same pass. */
+/* eliminate()'s solution Y (rows x cols, the plan's column order) into X (the same, dep's order),
+ * returning max |X| (NaN if X holds one, as max_abs) with *growth = max |X[:, :cols - 1]| in the
+ * same pass. */
 static real R(band_unpermute_max)(const R(ld_factor_t) *f, const real *Y, int cols, real *X, real *growth)
 {
     real big = 0.0, last = 0.0;
@@ -514,10 +519,7 @@ LD_MAYBE_UNUSED static void R(factor_solve)(const R(ld_factor_t) *F, real *b)
 {
     for (int i = 0; i < F->n; i++) b[i] *= F->sc[i];
 #if LD_SPARSE
-    real y[SZ(LD_M)];
-    for (int i = 0; i < F->n; i++) y[F->plan.row[i]] = b[i];
-    R(band_solve)(F, y, 1, 1);
-    R(band_unpermute)(F, y, 1, b);
+    R(band_solve_scaled)(F, b);
 #else
     R(lu_solve)(F->n, F->lu, F->piv, b, 1, 1);
 #endif
@@ -779,14 +781,12 @@ static int R(newton)(R(ld_work_t) *work, real *q, real t, const int *dep_q, real
 #if LD_SPARSE
         (void)piv;
         if (R(band_lu)(F)) return LD_NEWTON;
-        for (int i = 0; i < LD_MH; i++) F->tmp[F->plan.row[i]] = f[i];      /* in Ĵ's rows */
-        R(band_solve)(F, F->tmp, 1, 1);
-        for (int s = 0; s < LD_MH; s++) f[s] = F->tmp[s], q[dep_q[F->plan.order[s]]] -= f[s];
+        R(band_solve_scaled)(F, f);
 #else
         if (R(lu)(LD_MH, A, piv)) return LD_NEWTON;
         R(lu_solve)(LD_MH, A, piv, f, 1, 1);
-        for (int j = 0; j < LD_MH; j++) q[dep_q[j]] -= f[j];
 #endif
+        for (int j = 0; j < LD_MH; j++) q[dep_q[j]] -= f[j];
         const real size = R(max_abs)(LD_MH, f);
         if (size <= 1e3 * tol && size > 0.9 * last) break;     /* steps at rounding stop shrinking */
         last = size;
