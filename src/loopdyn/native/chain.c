@@ -746,49 +746,71 @@ static int R(accelerations)(R(ld_work_t) *work, const real *q, const real *u, re
 }
 
 /* --- position level: Newton on the dependent coordinates -------------------------------------- */
+#define LD_CHORD_RATE 0.25    /* quick: a chord step must shrink the step at least this much */
+/* Newton on Φ(q) = 0 for q[dep_q] from q, to tol (a distance in q); *res the residual's 2-norm.
+ * quick (the integrator's): after the first step, chord steps on its factors with Φ alone
+ * (ld_position_f), Ĵ formed and factored again only where a step shrinks the one before less
+ * than LD_CHORD_RATE, and a stop without another evaluation where the leftover the steps' rate
+ * predicts, θ/(1 - θ) times the last step, is within tol (*res then the residual before that
+ * step times θ/(1 - θ), as accept reads it: the one before the step may be well above it).
+ * 2RSS+PPaP, 1 s of simulation: per evaluation 1 Φ with Φ_q, 1.39 Φ alone and 1 LU, where full
+ * Newton to a checked leftover took 3.2 Φ with Φ_q and 2.2 LUs; the same steps (the same point to
+ * rounding).  Not quick: every step a Newton step and the leftover evaluated (inverse kinematics
+ * reports it). */
 static int R(newton)(R(ld_work_t) *work, real *q, real t, const int *dep_q, real tol, int max_iter, real *res,
-                     real accept)
+                     real accept, int quick)
 {
     real *restrict f = work->newton.f, *restrict Phi = work->newton.Phi, *restrict A = work->newton.A;
     real last = INFINITY;
-    int *piv = work->newton.piv;
+    int *piv = work->newton.piv, fresh = 1;
+#if LD_SPARSE
+    R(ld_factor_t) *F = &work->newton.F;
+    real *sc = F->sc;
+    (void)A, (void)piv;
+#else
+    real sc[SZ(LD_MH)];
+#endif
     for (int it = 0; it <= max_iter; it++) {
-        R(ld_position)(q, t, work->p, f, Phi);
+        if (fresh) R(ld_position)(q, t, work->p, f, Phi);
+        else R(ld_position_f)(q, t, work->p, f);
         real r = 0.0, dist = 0.0;
         for (int i = 0; i < LD_MH; i++) r += f[i] * f[i];
         *res = sqrt(r);
         if (!isfinite(*res)) return LD_NEWTON;
 #if LD_SPARSE
-        R(ld_factor_t) *F = &work->newton.F;
-        (void)A;
-        R(band_fill)(F, LD_PATTERN(Phi), LD_MH, Phi, NULL, NULL, dep_q, NULL);
-        for (int i = 0; i < LD_MH; i++) {
-            f[i] *= F->sc[i];
-            dist = fmax(dist, fabs(f[i]));
-        }
+        if (fresh) R(band_fill)(F, LD_PATTERN(Phi), LD_MH, Phi, NULL, NULL, dep_q, NULL);
 #else
-        for (int i = 0; i < LD_MH; i++) {
-            const real sc = R(row_scale)(Phi + i * LD_N);
-            for (int j = 0; j < LD_MH; j++) A[i * LD_MH + j] = sc * Phi[i * LD_N + dep_q[j]];
-            f[i] *= sc;
-            dist = fmax(dist, fabs(f[i]));
+        for (int i = 0; fresh && i < LD_MH; i++) {
+            sc[i] = R(row_scale)(Phi + i * LD_N);
+            for (int j = 0; j < LD_MH; j++) A[i * LD_MH + j] = sc[i] * Phi[i * LD_N + dep_q[j]];
         }
 #endif
+        for (int i = 0; i < LD_MH; i++) {
+            f[i] *= sc[i];
+            dist = fmax(dist, fabs(f[i]));
+        }
         /* converged when |f| and each row's residual over its size, the distance it measures in
          * q, are below tol: near a singular position the rows vanish together and |f| is small
          * long before q is (|f| 1e-13 left q 4e-12 off 0.04 rad from the flat N four-bar) */
         if ((dist <= tol && *res <= tol) || it == max_iter) break;
 #if LD_SPARSE
-        (void)piv;
-        if (R(band_lu)(F)) return LD_NEWTON;
+        if (fresh && R(band_lu)(F)) return LD_NEWTON;
         R(band_solve_scaled)(F, f);
 #else
-        if (R(lu)(LD_MH, A, piv)) return LD_NEWTON;
+        if (fresh && R(lu)(LD_MH, A, piv)) return LD_NEWTON;
         R(lu_solve)(LD_MH, A, piv, f, 1, 1);
 #endif
         for (int j = 0; j < LD_MH; j++) q[dep_q[j]] -= f[j];
         const real size = R(max_abs)(LD_MH, f);
         if (size <= 1e3 * tol && size > 0.9 * last) break;     /* steps at rounding stop shrinking */
+        if (quick) {
+            const real theta = size / last;          /* 0 after the first step */
+            if (it > 0 && theta < LD_CHORD_RATE && theta / (1 - theta) * size <= tol) {
+                *res *= theta / (1 - theta);        /* the residual left, as the rate predicts it */
+                break;
+            }
+            fresh = !(theta < LD_CHORD_RATE);
+        }
         last = size;
     }
     return *res <= accept ? LD_OK : LD_NEWTON;
@@ -813,7 +835,8 @@ static int R(evaluate)(const ld_rhs_t *c, R(ld_work_t) *work, real t, const real
     {   /* Newton aims LD_NEWTON_AIM below the tolerance (its leftover is noise in every stage, which
          * the error estimate reads as error from rest on) and accepts 100 times it */
         const real tol = c->tol * (REAL_EPSILON / DBL_EPSILON);
-        if (LD_MH && R(newton)(work, q, t, c->dep_q, LD_NEWTON_AIM * tol, 20, &res, 100.0 * tol)) return LD_NEWTON;
+        if (LD_MH && R(newton)(work, q, t, c->dep_q, LD_NEWTON_AIM * tol, 20, &res, 100.0 * tol, 1))
+            return LD_NEWTON;
     }
     memset(d, 0, sizeof(real) * LD_N);
     *shrink = 1.0;

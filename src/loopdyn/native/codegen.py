@@ -39,11 +39,12 @@ from types import SimpleNamespace
 import numpy as np
 
 NATIVE_GROUPS = ("position", "velocity", "bias", "dynamics")
-PRECISE_GROUPS = ("position", "velocity", "dynamics")        # the ones chain.c evaluates
+PRECISE_GROUPS = ("position", "position_f", "velocity", "dynamics")   # the ones chain.c evaluates
 # Groups printed again with their first outputs only, for a caller that reads no more: name ->
 # (group, outputs).  The inverse dynamics reads M, h, Q and J of the dynamics group; without J̇u + ẇ,
-# V and wk its C compiler drops what only those need (2RSS+PPaP ID 0.95-0.97x).
-SUBGROUPS = {"dynamics_id": ("dynamics", 4)}
+# V and wk its C compiler drops what only those need (2RSS+PPaP ID 0.95-0.97x).  The integrator's
+# Newton takes chord steps on Φ alone (chain.c newton()).
+SUBGROUPS = {"dynamics_id": ("dynamics", 4), "position_f": ("position", 1)}
 
 
 # The helpers the shared printer (loopdyn.compile._Printer) calls where Python and C have no
@@ -113,7 +114,7 @@ def _declaration(name: str, args, outputs: int) -> str:
 # The arguments and the number of outputs of each group the runtime calls (loopdyn.compile):
 # what unit 2 needs of the groups, known before any is generated.
 _GROUPS = {"position": ("qtp", 2), "velocity": ("qtp", 4), "bias": ("qutp", 1), "dynamics": ("qutp", 7),
-           "dynamics_id": ("qutp", 4)}
+           "dynamics_id": ("qutp", 4), "position_f": ("qtp", 1)}
 
 
 def _stub(name: str) -> str:

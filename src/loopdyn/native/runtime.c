@@ -236,7 +236,7 @@ static int inverse_kinematics(ld_ik_work_t *work, const ld_ik_args_t *a, int s0,
         if (s > s0) predict(a, s, qs);
         for (int j = 0; j < LD_P; j++) qs[ind[j]] = qi[s * LD_P + j];
         a->res[s] = 0.0;
-        if (LD_MH && newton(&work->chain, qs, t[s], dep, a->tol, 50, a->res + s, 100.0 * a->tol)) return LD_NEWTON;
+        if (LD_MH && newton(&work->chain, qs, t[s], dep, a->tol, 50, a->res + s, 100.0 * a->tol, 0)) return LD_NEWTON;
         ld_velocity(qs, t[s], work->chain.p, J, w, V, wk);
         if (LD_M && eliminate(LD_PATTERN(J), LD_M, J, w, ind, dep, X, &growth, F)) return LD_SINGULAR;
         a->growth[s] = LD_M ? growth : 1.0;
@@ -292,7 +292,7 @@ static int continues(ld_ik_work_t *w, const ld_ik_args_t *a, int k, double *gues
     const double *qs = a->q + s * LD_N;
     double r = 0.0;
     for (int j = 0; j < LD_P; j++) guess[a->ind[j]] = a->qi[s * LD_P + j];
-    if (LD_MH && newton(&w->chain, guess, a->t[s], a->dep, a->tol, 50, &r, 100.0 * a->tol)) return 0;
+    if (LD_MH && newton(&w->chain, guess, a->t[s], a->dep, a->tol, 50, &r, 100.0 * a->tol, 0)) return 0;
     for (int i = 0; i < LD_N; i++)
         if (!(fabs(guess[i] - qs[i]) <= LD_IK_AGREE * (1.0 + fabs(qs[i])))) return 0;
     return 1;
@@ -441,7 +441,7 @@ typedef struct {
     ld_work_t d;
     ld_work_t_x x;
     double K[STAGES + 1][SZ(NY)], yt[SZ(NY)], yn[SZ(NY)], scale[SZ(NY)];
-    double f[SZ(LD_MH)], Phi[SZ(LD_MH * LD_N)], X[SZ(LD_MH * (LD_NQ + 1))];
+    double f[SZ(LD_MH)], Phi[SZ(LD_MH * LD_N)];
     ld_factor_t F;
     struct ld_law_work law;
 } ld_sim_work_t;
@@ -457,7 +457,13 @@ static int rhs(ld_rhs_t *c, ld_sim_work_t *w, double t, const double *y, double 
     double g = 0.0, shrink = 1.0;
     c->nfev++;
     const double dt = t - c->t_ref;
-    for (int i = 0; i < LD_N; i++) c->q[i] = c->q_ref[i] + dt * (c->qd_ref[i] + 0.5 * dt * c->qdd_ref[i]);
+    for (int i = 0; i < LD_N; i++)      /* Newton's guess: the reference's Taylor series */
+        c->q[i] = c->q_ref[i] + dt * (c->qd_ref[i] + dt * (0.5 * c->qdd_ref[i] + dt * c->qddd_ref[i] / 6.0));
+    for (int r = 0; c->sloped && r < LD_MH; r++) {   /* ... moved with the stage's q_ind off the series */
+        double v = 0.0;
+        for (int j = 0; j < LD_NQ; j++) v += c->slope_ref[r * (LD_NQ + 1) + j] * (y[j] - c->q[c->ind_q[j]]);
+        c->q[c->dep_q[r]] += v;
+    }
     const int code = evaluate(c, &w->d, t, y, c->q, c->u, c->qd, dy, &g, &shrink);
     if (!(c->shrink0 > 0.0)) c->shrink0 = shrink;
     c->near = shrink > LD_NEAR * c->shrink0;
@@ -483,13 +489,31 @@ static void second_rate(const ld_sim_work_t *w, double *qdd)
     mv(LD_PATTERN(V), w->d.acc.V, w->d.eval.ud, NULL, qdd);
 }
 
-/* Growth of the coordinate partition (∂f/∂q split by ind_q/dep_q) at c->q. */
+/* q̈ and q⃛ of Newton's reference at the accepted state at t (from the last evaluation, before
+ * c->t_ref moves there): q⃛ a backward difference of q̈ over the step.  With the slope of
+ * coordinate_growth() this guess halves Newton's first step, median 6.9e-6 -> 2.4e-6 (2RSS+PPaP,
+ * 1 s of simulation; the five-bar 7.1e-5 -> 3.4e-5), and its chord steps go 1.87 -> 1.39 per
+ * evaluation (five-bar 2.67 -> 2.47). */
+static void new_rates(ld_rhs_t *c, const ld_sim_work_t *w, double t)
+{
+    double qdd[LD_N];
+    second_rate(w, qdd);
+    for (int i = 0; i < LD_N; i++) {
+        c->qddd_ref[i] = c->rated ? (qdd[i] - c->qdd_ref[i]) / (t - c->t_ref) : 0.0;
+        c->qdd_ref[i] = qdd[i];
+    }
+    c->rated = 1;
+}
+
+/* Growth of the coordinate partition (∂f/∂q split by ind_q/dep_q) at c->q, and its ∂q_dep/∂q_ind
+ * into c->slope_ref for Newton's guess (rhs()). */
 static double coordinate_growth(ld_rhs_t *c, ld_sim_work_t *w, double t)
 {
     double g = INFINITY;
     if (!LD_MH) return 0.0;
     ld_position(c->q, t, w->d.p, w->f, w->Phi);
-    return eliminate(LD_PATTERN(Phi), LD_MH, w->Phi, NULL, c->ind_q, c->dep_q, w->X, &g, &w->F) ? INFINITY : g;
+    c->sloped = !eliminate(LD_PATTERN(Phi), LD_MH, w->Phi, NULL, c->ind_q, c->dep_q, c->slope_ref, &g, &w->F);
+    return c->sloped ? g : INFINITY;
 }
 
 typedef struct {
@@ -629,7 +653,7 @@ static int simulate(ld_rhs_t *c, ld_sim_t *s, ld_sim_work_t *w)
         /* accepted: the last evaluation is the new state (FSAL), and Newton's new reference */
         memcpy(s->y, yn, sizeof(double) * NY);
         memcpy(s->f, K[STAGES], sizeof(double) * NY);
-        second_rate(w, c->qdd_ref);
+        new_rates(c, w, s->t);
         c->t_ref = s->t;
         memcpy(c->q_ref, c->q, sizeof c->q);
         memcpy(c->qd_ref, c->qd, sizeof c->qd);

@@ -51,14 +51,17 @@ typedef struct {
     /* partition */
     int ind_q[SZ(LD_NQ)], dep_q[SZ(LD_MH)], ind_u[SZ(LD_P)], dep_u[SZ(LD_M)];
     double tau[SZ(LD_K)], tol;
-    /* Newton's reference: the last accepted state, its q̇ and q̈ ≈ V u̇ (runtime.c: second_rate) */
-    double t_ref, q_ref[LD_N], qd_ref[LD_N], qdd_ref[LD_N];
+    /* Newton's reference: the last accepted state, its q̇ and q̈ ≈ V u̇ (runtime.c: second_rate),
+     * and q⃛ from q̈ of the accepted state before (rated: q̈ and q⃛ are there) */
+    double t_ref, q_ref[LD_N], qd_ref[LD_N], qdd_ref[LD_N], qddd_ref[LD_N];
+    /* and ∂q_dep/∂q_ind there (eliminate()'s X of ∂f/∂q, LD_MH x (LD_NQ + 1); sloped: it is there) */
+    double slope_ref[SZ(LD_MH * (LD_NQ + 1))];
     /* the last evaluation, reused when its state is accepted (the FSAL stage) */
     double q[LD_N], u[LD_N], qd[LD_N], growth;
     /* the spread of Ĵ's row sizes at the partition's first evaluation (0: not yet), and whether
      * the last evaluation found it LD_NEAR times that (a singular position within a hair) */
     double shrink0;
-    int near;
+    int near, rated, sloped;
     long nfev, nfev_x;               /* evaluations, and those repeated in long double */
     /* the input law: LD_LAW_CONSTANT τ = tau; LD_LAW_TABLE τ(t) the piecewise polynomial pp; the
      * feedbacks track pp as the reference of the coordinates act (input j drives act[j]), with the
