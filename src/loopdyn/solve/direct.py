@@ -239,7 +239,7 @@ def _choose(model, q, t, prefer=None):
     Phi, J = model.position(q, t)[1], model.velocity(q, t)[0]
     if prefer is None:
         ind_u = best_independent(J, model.m)
-        ind_q = best_independent(Phi, model.m_h)
+        ind_q = ind_u if _same(Phi, J) else best_independent(Phi, model.m_h)
     else:
         ind_u = resolve_indices(model, prefer)
         if len(ind_u) != model.n - model.m:
@@ -260,8 +260,17 @@ def _kappa(model, q, t, ind_q, ind_u, Phi=None, J=None) -> float:
     if model.m and J is None:
         J = model.velocity(q, t)[0]
     kq = float(growth(Phi, ind_q, complement(model.n, ind_q))) if model.m_h else 1.0
+    if model.m_h and list(ind_q) == list(ind_u) and _same(Phi, J):
+        return kq
     ku = float(growth(J, ind_u, complement(model.n, ind_u))) if model.m else 1.0
     return max(kq, ku)
+
+
+def _same(Phi, J) -> bool:
+    """Whether ``∂f/∂q`` and ``J`` are the same matrix (holonomic rows, speeds ``u = q̇``): then
+    one pivoted QR and one growth serve both partitions (a re-choice of the five-bar's partition
+    mid-run took 150 µs, half of it the second of each)."""
+    return Phi is not None and J is not None and Phi.shape == J.shape and np.array_equal(Phi, J)
 
 
 class _Recorder:

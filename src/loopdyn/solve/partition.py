@@ -65,6 +65,8 @@ def growth_and_sign(J: np.ndarray, ind, dep):
     shape = J.shape[:-2]
     if not len(dep):
         return np.ones(shape), np.ones(shape)
+    if J.ndim == 2:
+        return _growth_and_sign_one(row_scaled(J)[0], list(ind), list(dep))
     A = row_scaled(J.reshape((-1,) + J.shape[-2:]))[0]
     Jhat = A[..., dep]
     sign, logdet = np.linalg.slogdet(Jhat)
@@ -79,12 +81,31 @@ def growth_and_sign(J: np.ndarray, ind, dep):
     return g.reshape(shape), np.where(ok, sign, 0.0).reshape(shape)
 
 
+def _growth_and_sign_one(A, ind, dep):
+    """:func:`growth_and_sign` of one row-scaled ``A`` (m, n), as 0-d arrays, by one LU of ``Ĵ``
+    through LAPACK directly (what ``slogdet`` and ``solve`` each did again; a third of the time of
+    a partition re-chosen mid-run went to their Python)."""
+    lu, piv, info = scipy.linalg.lapack.dgetrf(A[:, dep])
+    d = np.diag(lu)
+    with np.errstate(divide="ignore"):
+        logdet = float(np.log(np.abs(d)).sum())
+    if info > 0 or not (np.isfinite(logdet) and logdet > -700):
+        return np.array(np.inf), np.array(0.0)
+    sign = float(np.prod(np.sign(d))) * (-1.0) ** int(np.count_nonzero(piv != np.arange(len(piv))))
+    if not ind:
+        return np.array(1.0), np.array(sign)
+    X = scipy.linalg.lapack.dgetrs(lu, piv, A[:, ind])[0]
+    g = float(np.abs(X).max())
+    return np.array(g if np.isfinite(g) else np.inf), np.array(sign)
+
+
 def best_dependent(J: np.ndarray, m: int) -> list:
-    """The m columns of ``J`` that make the best-conditioned ``Ĵ`` (QR with column pivoting)."""
+    """The m columns of ``J`` that make the best-conditioned ``Ĵ`` (QR with column pivoting,
+    LAPACK's geqp3 called directly: through ``scipy.linalg.qr`` it took ten times as long)."""
     if m == 0:
         return []
-    _, piv = scipy.linalg.qr(J, pivoting=True, mode="r")       # the pivots alone: Q is not formed
-    return sorted(int(i) for i in piv[:m])
+    jpvt = scipy.linalg.lapack.dgeqp3(np.asarray_chkfinite(J, dtype=float))[1]    # the pivots alone
+    return sorted(int(i) - 1 for i in jpvt[:m])
 
 
 def best_independent(J: np.ndarray, m: int) -> list:
