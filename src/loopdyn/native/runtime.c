@@ -120,6 +120,31 @@ static double norm1(int n, const double *A)
     return big;
 }
 
+/* ‖A⁻¹‖₁ of BᵀQ (LD_P x LD_P) from its adjugate where LD_P <= 3 (else 0; inverse_dynamics() then
+ * solves for the inverse): one division where the inverse from the LU took LD_P² and a solve of its
+ * own (2RSS+PPaP ID 0.95x).  Read only where A's LU succeeds, so det A is not 0. */
+static double adjugate_norm1(const double *A)
+{
+#if LD_P == 1
+    return 1.0 / fabs(A[0]);
+#elif LD_P == 2
+    const double det = A[0] * A[3] - A[1] * A[2], s0 = fabs(A[3]) + fabs(A[2]), s1 = fabs(A[1]) + fabs(A[0]);
+    return (s0 > s1 ? s0 : s1) / fabs(det);
+#elif LD_P == 3
+    const double c00 = A[4] * A[8] - A[5] * A[7], c01 = A[5] * A[6] - A[3] * A[8], c02 = A[3] * A[7] - A[4] * A[6];
+    const double det = A[0] * c00 + A[1] * c01 + A[2] * c02;
+    /* column j of adj A is row j of the cofactors */
+    const double s0 = fabs(c00) + fabs(c01) + fabs(c02);
+    const double s1 = fabs(A[2] * A[7] - A[1] * A[8]) + fabs(A[0] * A[8] - A[2] * A[6]) + fabs(A[1] * A[6] - A[0] * A[7]);
+    const double s2 = fabs(A[1] * A[5] - A[2] * A[4]) + fabs(A[2] * A[3] - A[0] * A[5]) + fabs(A[0] * A[4] - A[1] * A[3]);
+    const double big = s0 > s1 ? s0 : s1;
+    return (big > s2 ? big : s2) / fabs(det);
+#else
+    (void)A;
+    return 0.0;
+#endif
+}
+
 /* --- inverse dynamics over N samples: Bᵀ Q τ = Bᵀ (M u̇ + h), eq. (19) ----------------------------- */
 typedef struct {
     double M[LD_N * LD_N], h[LD_N], Q[SZ(LD_N * LD_K)], J[SZ(LD_M * LD_N)];
@@ -150,15 +175,17 @@ static int inverse_dynamics(ld_id_work_t *w, int N, const double *t, const doubl
         mv(LD_PATTERN(M), M, uds, h, r);
         project(B, LD_PATTERN(Q), Q, LD_P, SZ(LD_K), r, A, tau + s * SZ(LD_K));
         /* 1-norm condition number of BᵀQ from its explicit inverse (p is small) */
-        const double norm_a = norm1(LD_P, A);
+        const double norm_a = norm1(LD_P, A), small = LD_P <= 3 ? adjugate_norm1(A) : 0.0;
         if (lu(LD_P, A, piv)) { cond[s] = INFINITY; return LD_CONDITION; }
         /* the sign of det BᵀQ too: whatever the partition, a type II position crossed between
          * samples flips it (BᵀQ loses rank where the inputs cannot move the mechanism) */
         sign_out[s] *= lu_sign(LD_P, A, piv);
         lu_solve(LD_P, A, piv, tau + s * SZ(LD_K), 1, 1);
-        for (int i = 0; i < LD_P * LD_P; i++) Ainv[i] = (i % (LD_P + 1)) == 0 ? 1.0 : 0.0;
-        lu_solve(LD_P, A, piv, Ainv, LD_P, LD_P);
-        cond[s] = norm_a * norm1(LD_P, Ainv);
+        if (LD_P > 3) {
+            for (int i = 0; i < LD_P * LD_P; i++) Ainv[i] = (i % (LD_P + 1)) == 0 ? 1.0 : 0.0;
+            lu_solve(LD_P, A, piv, Ainv, LD_P, LD_P);
+        }
+        cond[s] = norm_a * (LD_P <= 3 ? small : norm1(LD_P, Ainv));
         if (!(cond[s] < cond_limit)) return LD_CONDITION;
         if (!isfinite(max_abs(LD_K, tau + s * SZ(LD_K)))) return LD_SINGULAR;   /* a NaN or inf in u, u̇ */
     }
