@@ -392,9 +392,9 @@ static void R(band_fill)(R(ld_factor_t) *f, const ld_pattern_t *pat, int rows, c
 /* The LU with partial pivoting of band_fill()'s Ĵ in place, as LAPACK's gbtf2: a pivot comes from
  * the kl rows below the diagonal, U's rows grow to kl + ku past it, L's multipliers stay where
  * they were computed (band_solve() applies the row swaps step by step).  O(rows kl (kl + ku)). */
-LD_KERNEL static int R(band_lu)(R(ld_factor_t) *f)
+static LD_INLINE int R(band_lu_k)(R(ld_factor_t) *f, const int kl)
 {
-    const int n = f->n, kl = f->plan.kl, w = f->plan.kl + f->plan.ku, ld = f->plan.ld;
+    const int n = f->n, w = f->plan.kl + f->plan.ku, ld = f->plan.ld;
     real *a = f->band + kl;                      /* (i, j) at a[i * (ld - 1) + j] */
     const int st = ld - 1;
     for (int k = 0; k < n; k++) {
@@ -420,6 +420,13 @@ LD_KERNEL static int R(band_lu)(R(ld_factor_t) *f)
         }
     }
     return LD_OK;
+}
+
+/* band_lu_k() with one row below the diagonal as a constant where the plan has it (every plan of
+ * the 2RSS+PPaP): the pivot from two candidates, one multiplier a column. */
+LD_KERNEL static int R(band_lu)(R(ld_factor_t) *f)
+{
+    return f->plan.kl == 1 ? R(band_lu_k)(f, 1) : R(band_lu_k)(f, f->plan.kl);
 }
 
 /* Solve with band_lu()'s factors for nrhs right-hand sides b (rows x nrhs, row stride ldb) in Ĵ's
@@ -785,9 +792,9 @@ static int R(newton)(R(ld_work_t) *work, real *q, real t, const int *dep_q, real
             for (int j = 0; j < LD_MH; j++) A[i * LD_MH + j] = sc[i] * Phi[i * LD_N + dep_q[j]];
         }
 #endif
-        for (int i = 0; i < LD_MH; i++) {
+        for (int i = 0; i < LD_MH; i++) {       /* (fmax would be a call into libm: it orders NaN) */
             f[i] *= sc[i];
-            dist = fmax(dist, fabs(f[i]));
+            dist = fabs(f[i]) > dist ? fabs(f[i]) : dist;
         }
         /* converged when |f| and each row's residual over its size, the distance it measures in
          * q, are below tol: near a singular position the rows vanish together and |f| is small
@@ -844,7 +851,10 @@ static int R(evaluate)(const ld_rhs_t *c, R(ld_work_t) *work, real t, const real
         R(ld_velocity)(q, t, work->p, J, w, V, wk);
         if (R(eliminate)(LD_PATTERN(J), LD_M, J, w, c->ind_u, c->dep_u, X, &g, F)) return LD_SINGULAR;
         real lo = F->sc[0], hi = F->sc[0];
-        for (int i = 1; i < LD_M; i++) { lo = fmin(lo, F->sc[i]); hi = fmax(hi, F->sc[i]); }
+        for (int i = 1; i < LD_M; i++) {          /* the scales are finite (band_fill) */
+            lo = F->sc[i] < lo ? F->sc[i] : lo;
+            hi = F->sc[i] > hi ? F->sc[i] : hi;
+        }
         *shrink = (double)(hi / lo);
     }
     R(spread)(X, c->ind_u, c->dep_u, B, d);
