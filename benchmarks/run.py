@@ -26,8 +26,11 @@ import time
 import warnings
 from pathlib import Path
 
-import numpy as np
-from scipy.integrate import solve_ivp
+# NumPy's OpenBLAS workers spin for a while after a large product, on the cores loopdyn's threads
+# need: the thread figures measure loopdyn's own (README, "Native code")
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+import numpy as np  # noqa: E402
+from scipy.integrate import solve_ivp  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))

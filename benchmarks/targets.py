@@ -19,7 +19,10 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
+# NumPy's OpenBLAS workers spin for a while after a large product, on the cores loopdyn's threads
+# need: the thread figures measure loopdyn's own (README, "Native code")
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
