@@ -182,7 +182,14 @@ def mass_conditioning(model, q, u, ind_u, t=0.0) -> float:
     singular, a motion of the independent speeds without inertia (massless bodies, a point-mass
     platform that can rotate), where ``u̇`` is not determined."""
     M, J = model.dynamics(q, u, t)[0], model.velocity(q, t)[0]
-    A = np.vstack([partition(model, q, ind_u, t, check=False).B.T @ M, J])
+    ind, dep = list(ind_u), complement(model.n, ind_u)
+    B = np.zeros((model.n, len(ind)))
+    B[ind, np.arange(len(ind))] = 1.0
+    try:                                           # eq. (12)'s B from this J (partition() evaluated J again)
+        B[dep] = -np.linalg.solve(J[:, dep], J[:, ind]) if dep else 0.0
+    except np.linalg.LinAlgError:
+        return np.inf
+    A = np.vstack([B.T @ M, J])
     s = np.linalg.svd(row_scaled(A)[0], compute_uv=False)
     return float(s[0] / s[-1]) if s[-1] > 0 else np.inf
 

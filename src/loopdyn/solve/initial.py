@@ -65,7 +65,9 @@ def _given(model, value, what):
     if arr.shape != (model.n,):
         raise ModelError(f"{what} has shape {arr.shape}; give ({model.n},) values (coordinates "
                          f"{', '.join(model.coordinate_names)}) or a mapping by name")
-    return {i: _finite(v, f"{what}[{model.coordinate_names[i]!r}]") for i, v in enumerate(arr)}
+    for i in np.flatnonzero(~np.isfinite(arr))[:1]:        # the first one not finite raises
+        _finite(arr[i], f"{what}[{model.coordinate_names[i]!r}]")
+    return dict(enumerate(arr.tolist()))
 
 
 def _finite(v, what) -> float:
