@@ -809,7 +809,7 @@ static int R(newton)(R(ld_work_t) *work, real *q, real t, const int *dep_q, real
 #endif
         for (int j = 0; j < LD_MH; j++) q[dep_q[j]] -= f[j];
         const real size = R(max_abs)(LD_MH, f);
-        if (size <= 1e3 * tol && size > 0.9 * last) break;     /* steps at rounding stop shrinking */
+        if (fresh && size <= 1e3 * tol && size > 0.9 * last) break;    /* Newton steps at rounding stop shrinking */
         if (quick) {
             const real theta = size / last;          /* 0 after the first step */
             if (it > 0 && theta < LD_CHORD_RATE && theta / (1 - theta) * size <= tol) {

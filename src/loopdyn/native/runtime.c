@@ -120,9 +120,9 @@ static double norm1(int n, const double *A)
     return big;
 }
 
-/* ‖A⁻¹‖₁ of BᵀQ (LD_P x LD_P) from its adjugate where LD_P <= 3 (else 0; inverse_dynamics() then
- * solves for the inverse): one division where the inverse from the LU took LD_P² and a solve of its
- * own (2RSS+PPaP ID 0.95x).  Read only where A's LU succeeds, so det A is not 0. */
+/* ‖A⁻¹‖₁ of BᵀQ (LD_P x LD_P) from its adjugate where LD_P <= 3, else NaN (lu_inverse_norm1()
+ * then serves): one division where the inverse from the LU took LD_P² and a solve of its own
+ * (2RSS+PPaP ID 0.96x). */
 static double adjugate_norm1(const double *A)
 {
 #if LD_P == 1
@@ -141,14 +141,28 @@ static double adjugate_norm1(const double *A)
     return (big > s2 ? big : s2) / fabs(det);
 #else
     (void)A;
-    return 0.0;
+    return NAN;
 #endif
+}
+
+/* ‖A⁻¹‖₁ from the LU factors lu, piv of A (LD_P x LD_P), its inverse column by column: where
+ * adjugate_norm1() does not serve (p > 3, a scale out of its range, det A rounded to 0).  Out of
+ * line: inlined in the loop for its rare use, it cost the 2RSS+PPaP's ID 2 %. */
+#if defined(__GNUC__)
+__attribute__((noinline))
+#endif
+static double lu_inverse_norm1(const double *lu, const int *piv)
+{
+    double Ainv[SZ(LD_P * LD_P)];
+    for (int i = 0; i < LD_P * LD_P; i++) Ainv[i] = (i % (LD_P + 1)) == 0 ? 1.0 : 0.0;
+    lu_solve(LD_P, lu, piv, Ainv, LD_P, LD_P);
+    return norm1(LD_P, Ainv);
 }
 
 /* --- inverse dynamics over N samples: Bᵀ Q τ = Bᵀ (M u̇ + h), eq. (19) ----------------------------- */
 typedef struct {
     double M[LD_N * LD_N], h[LD_N], Q[SZ(LD_N * LD_K)], J[SZ(LD_M * LD_N)];
-    double X[SZ(LD_M * (LD_P + 1))], B[SZ(LD_N * LD_P)], A[SZ(LD_P * LD_P)], Ainv[SZ(LD_P * LD_P)], r[LD_N];
+    double X[SZ(LD_M * (LD_P + 1))], B[SZ(LD_N * LD_P)], A[SZ(LD_P * LD_P)], r[LD_N];
     int piv[SZ(LD_P)];
     ld_factor_t F;
     const double *p;
@@ -159,7 +173,7 @@ static int inverse_dynamics(ld_id_work_t *w, int N, const double *t, const doubl
                             double cond_limit, double *tau, double *cond, double *growth_out, double *sign_out, int *bad)
 {
     double *restrict M = w->M, *restrict h = w->h, *restrict Q = w->Q, *restrict J = w->J, *restrict X = w->X;
-    double *restrict B = w->B, *restrict A = w->A, *restrict Ainv = w->Ainv, *restrict r = w->r;
+    double *restrict B = w->B, *restrict A = w->A, *restrict r = w->r;
     int *piv = w->piv;
     if (LD_K != LD_P) return LD_FAILED;
     for (int s = 0; s < N; s++) {
@@ -175,17 +189,16 @@ static int inverse_dynamics(ld_id_work_t *w, int N, const double *t, const doubl
         mv(LD_PATTERN(M), M, uds, h, r);
         project(B, LD_PATTERN(Q), Q, LD_P, SZ(LD_K), r, A, tau + s * SZ(LD_K));
         /* 1-norm condition number of BᵀQ from its explicit inverse (p is small) */
-        const double norm_a = norm1(LD_P, A), small = LD_P <= 3 ? adjugate_norm1(A) : 0.0;
+        /* the adjugate's products stay normal numbers where |A| does not run to 1e±100 */
+        const double norm_a = norm1(LD_P, A);
+        double small = LD_P <= 3 && norm_a > 1e-100 && norm_a < 1e100 ? adjugate_norm1(A) : NAN;
         if (lu(LD_P, A, piv)) { cond[s] = INFINITY; return LD_CONDITION; }
         /* the sign of det BᵀQ too: whatever the partition, a type II position crossed between
          * samples flips it (BᵀQ loses rank where the inputs cannot move the mechanism) */
         sign_out[s] *= lu_sign(LD_P, A, piv);
         lu_solve(LD_P, A, piv, tau + s * SZ(LD_K), 1, 1);
-        if (LD_P > 3) {
-            for (int i = 0; i < LD_P * LD_P; i++) Ainv[i] = (i % (LD_P + 1)) == 0 ? 1.0 : 0.0;
-            lu_solve(LD_P, A, piv, Ainv, LD_P, LD_P);
-        }
-        cond[s] = norm_a * (LD_P <= 3 ? small : norm1(LD_P, Ainv));
+        if (!(small > 0.0 && small < INFINITY)) small = lu_inverse_norm1(A, piv);
+        cond[s] = norm_a * small;
         if (!(cond[s] < cond_limit)) return LD_CONDITION;
         if (!isfinite(max_abs(LD_K, tau + s * SZ(LD_K)))) return LD_SINGULAR;   /* a NaN or inf in u, u̇ */
     }
@@ -686,8 +699,8 @@ static int simulate(ld_rhs_t *c, ld_sim_t *s, ld_sim_work_t *w)
         memcpy(c->qd_ref, c->qd, sizeof c->qd);
         if (!s->t_eval) record(c, s, s->t);
         else if (s->i_eval < s->n_eval && s->t >= s->t_eval[s->i_eval]) { record(c, s, s->t); s->i_eval++; }
-        if (s->t < s->t_end) {
-            const double gq = coordinate_growth(c, w, s->t);
+        const double gq = coordinate_growth(c, w, s->t);     /* at the end too: Newton's slope */
+        if (s->t < s->t_end) {                                /* for a run that goes on from it */
             s->growth = gq > c->growth ? gq : c->growth;
             if (s->growth > s->limit) return LD_CONDITION;
             if (paused(c, s, nfev0, cpu0, &last_read)) return LD_PAUSE;

@@ -104,7 +104,9 @@ def best_dependent(J: np.ndarray, m: int) -> list:
     LAPACK's geqp3 called directly: through ``scipy.linalg.qr`` it took ten times as long)."""
     if m == 0:
         return []
-    jpvt = scipy.linalg.lapack.dgeqp3(np.asarray_chkfinite(J, dtype=float))[1]    # the pivots alone
+    A = np.asarray_chkfinite(J, dtype=float)
+    lwork = int(scipy.linalg.lapack.dgeqp3(A, lwork=-1)[3][0])    # the workspace scipy.linalg.qr asks for:
+    jpvt = scipy.linalg.lapack.dgeqp3(A, lwork=lwork)[1]           # with less, LAPACK pivots unblocked
     return sorted(int(i) - 1 for i in jpvt[:m])
 
 
