@@ -188,8 +188,8 @@ static int inverse_dynamics(ld_id_work_t *w, int N, const double *t, const doubl
         spread(X, ind_u, dep_u, B, NULL);
         mv(LD_PATTERN(M), M, uds, h, r);
         project(B, LD_PATTERN(Q), Q, LD_P, SZ(LD_K), r, A, tau + s * SZ(LD_K));
-        /* 1-norm condition number of BᵀQ from its explicit inverse (p is small) */
-        /* the adjugate's products stay normal numbers where |A| does not run to 1e±100 */
+        /* the 1-norm condition number of BᵀQ: from its adjugate where p <= 3 (whose products stay
+         * normal numbers where |A| lies within 1e±100), else from its explicit inverse */
         const double norm_a = norm1(LD_P, A);
         double small = LD_P <= 3 && norm_a > 1e-100 && norm_a < 1e100 ? adjugate_norm1(A) : NAN;
         if (lu(LD_P, A, piv)) { cond[s] = INFINITY; return LD_CONDITION; }
