@@ -4,9 +4,9 @@
 
 For the 2RSS+PPaP (with friction, as in ``run.py``'s peer table) and the five-bar: inverse
 dynamics through ``ld.inverse_dynamics``, the IK + ID pipeline from the end-effector motion, the
-compiled right-hand side batched (one state repeated, and along the motion), 1 s of simulation,
-the ID and the RHS on two threads, and Pinocchio in C++ on the same samples when built
-(``pin_cpp/driver.py``). Every route runs in turn, ``--rounds`` times, and each figure is the
+compiled right-hand side batched (one state repeated, and along the motion), 1 s of simulation
+(and the part of it in the compiled loop, the rest being Python), the ID and the RHS on two
+threads, and Pinocchio in C++ on the same samples when built (``pin_cpp/driver.py``). Every route runs in turn, ``--rounds`` times, and each figure is the
 least of its rounds: on a machine shared with others (or whose speed changes by itself) the
 least is what both the route and its peer reach, so the ratios compare like with like. One
 thread unless said. Prints one table; asserts nothing about time.
@@ -51,6 +51,7 @@ def routes(name, samples):
     q0, u0, ind0 = state(model)
     dep0 = complement(model.n, ind0)
     Q, U, T, zero = np.tile(q0, (samples, 1)), np.tile(u0, (samples, 1)), np.zeros(samples), np.zeros(model.k)
+    lib.simulate = _timed(lib.simulate)       # the simulation's compiled loop, timed apart from its Python
     out = {"ID": (lambda: ld.inverse_dynamics(model, kin, independent=names), samples),
            "IK + ID": (lambda: ld.inverse_dynamics(model, ld.inverse_kinematics(model, traj, t)), samples),
            "RHS, one state": (lambda: lib.forward_dynamics(T, Q, U, zero, ind0, dep0, threads=1), samples),
@@ -71,15 +72,32 @@ def routes(name, samples):
     return out, peer
 
 
+SPENT = [0.0]          # [s] in Library.simulate since the last reset
+
+
+def _timed(call):
+    def timed(*args):
+        t0 = time.perf_counter()
+        try:
+            return call(*args)
+        finally:
+            SPENT[0] += time.perf_counter() - t0
+    return timed
+
+
 def measure(name, samples, rounds) -> dict:
     """The least over ``rounds`` of each route [µs per sample; ms for the simulation]."""
     out, peer = routes(name, samples)
     best = {}
     for _ in range(rounds):
         for key, (fn, n) in out.items():
+            SPENT[0] = 0.0
             t0 = time.perf_counter()
             fn()
             best[key] = min(best.get(key, np.inf), (time.perf_counter() - t0) / n * 1e6)
+            if key == "1 s of simulation":
+                loop = "1 s of simulation, its compiled loop"
+                best[loop] = min(best.get(loop, np.inf), SPENT[0] / n * 1e6)
         if peer is not None:
             cpp = peer()
             for key, label in (("id_us", "Pinocchio C++ ID"), ("kkt_us", "Pinocchio C++ KKT"),
@@ -91,7 +109,7 @@ def measure(name, samples, rounds) -> dict:
 def table(figures) -> str:
     names = list(figures)
     keys = list(dict.fromkeys(k for f in figures.values() for k in f))
-    unit = {k: " [ms]" if k == "1 s of simulation" else " [µs]" for k in keys}
+    unit = {k: " [ms]" if k.startswith("1 s of simulation") else " [µs]" for k in keys}
     ratios = [("ID / Pinocchio C++ ID", "Pinocchio C++ ID", "ID"),
               ("FD: Pinocchio C++ KKT / RHS", "Pinocchio C++ KKT", "RHS, the motion"),
               ("FD: constraintDynamics / RHS", "Pinocchio C++ constraintDynamics", "RHS, the motion"),
