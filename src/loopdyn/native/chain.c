@@ -851,7 +851,7 @@ static int R(evaluate)(const ld_rhs_t *c, R(ld_work_t) *work, real t, const real
         R(ld_velocity)(q, t, work->p, J, w, V, wk);
         if (R(eliminate)(LD_PATTERN(J), LD_M, J, w, c->ind_u, c->dep_u, X, &g, F)) return LD_SINGULAR;
         real lo = F->sc[0], hi = F->sc[0];
-        for (int i = 1; i < LD_M; i++) {          /* the scales are finite (band_fill) */
+        for (int i = 1; i < LD_M; i++) {          /* the scales are finite (row_scale, band_fill) */
             lo = F->sc[i] < lo ? F->sc[i] : lo;
             hi = F->sc[i] > hi ? F->sc[i] : hi;
         }

@@ -113,8 +113,8 @@ def _declaration(name: str, args, outputs: int) -> str:
 
 # The arguments and the number of outputs of each group the runtime calls (loopdyn.compile):
 # what unit 2 needs of the groups, known before any is generated.
-_GROUPS = {"position": ("qtp", 2), "velocity": ("qtp", 4), "bias": ("qutp", 1), "dynamics": ("qutp", 7),
-           "dynamics_id": ("qutp", 4), "position_f": ("qtp", 1)}
+_GROUPS = {"position": ("qtp", 2), "velocity": ("qtp", 4), "bias": ("qutp", 1), "dynamics": ("qutp", 7)}
+_GROUPS |= {sub: (_GROUPS[of][0], k) for sub, (of, k) in SUBGROUPS.items()}
 
 
 def _stub(name: str) -> str:

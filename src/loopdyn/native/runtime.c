@@ -521,23 +521,17 @@ static int rhs(ld_rhs_t *c, ld_sim_work_t *w, double t, const double *y, double 
     return code;
 }
 
-/* q̈ ≈ V u̇ (exact for the default speeds; V̇u + ẇ left out) of the last evaluation, in double:
- * Newton's second-order guess of the next step's stages (rhs()), which saves a fifth of its LUs
- * (2RSS+PPaP: 2.61 -> 2.16 per evaluation; a backward difference of q̇ saves half as many). */
-static void second_rate(const ld_sim_work_t *w, double *qdd)
-{
-    mv(LD_PATTERN(V), w->d.acc.V, w->d.eval.ud, NULL, qdd);
-}
-
-/* q̈ and q⃛ of Newton's reference at the accepted state at t (from the last evaluation, before
- * c->t_ref moves there): q⃛ a backward difference of q̈ over the step.  With the slope of
- * coordinate_growth() this guess halves Newton's first step, median 6.9e-6 -> 2.4e-6 (2RSS+PPaP,
- * 1 s of simulation; the five-bar 7.1e-5 -> 3.4e-5), and its chord steps go 1.87 -> 1.39 per
- * evaluation (five-bar 2.67 -> 2.47). */
+/* q̈ ≈ V u̇ (exact for the default speeds; V̇u + ẇ left out) of the last evaluation, and q⃛ a
+ * backward difference of q̈ over the step: Newton's reference at the accepted state at t (before
+ * c->t_ref moves there), for its guess of the next step's stages (rhs()).  The second-order guess
+ * saved a fifth of Newton's LUs over the first-order one (2RSS+PPaP: 2.61 -> 2.16 per evaluation);
+ * the third order with the slope of coordinate_growth() halves Newton's first step, median
+ * 6.9e-6 -> 2.4e-6 (2RSS+PPaP, 1 s of simulation; the five-bar 7.1e-5 -> 3.4e-5), and its chord
+ * steps go 1.87 -> 1.39 per evaluation (five-bar 2.67 -> 2.47). */
 static void new_rates(ld_rhs_t *c, const ld_sim_work_t *w, double t)
 {
     double qdd[LD_N];
-    second_rate(w, qdd);
+    mv(LD_PATTERN(V), w->d.acc.V, w->d.eval.ud, NULL, qdd);
     for (int i = 0; i < LD_N; i++) {
         c->qddd_ref[i] = c->rated ? (qdd[i] - c->qdd_ref[i]) / (t - c->t_ref) : 0.0;
         c->qdd_ref[i] = qdd[i];

@@ -51,7 +51,7 @@ typedef struct {
     /* partition */
     int ind_q[SZ(LD_NQ)], dep_q[SZ(LD_MH)], ind_u[SZ(LD_P)], dep_u[SZ(LD_M)];
     double tau[SZ(LD_K)], tol;
-    /* Newton's reference: the last accepted state, its q̇ and q̈ ≈ V u̇ (runtime.c: second_rate),
+    /* Newton's reference: the last accepted state, its q̇ and q̈ ≈ V u̇ (runtime.c: new_rates),
      * and q⃛ from q̈ of the accepted state before (rated: q̈ and q⃛ are there) */
     double t_ref, q_ref[LD_N], qd_ref[LD_N], qdd_ref[LD_N], qddd_ref[LD_N];
     /* and ∂q_dep/∂q_ind there (eliminate()'s X of ∂f/∂q, LD_MH x (LD_NQ + 1); sloped: it is there) */

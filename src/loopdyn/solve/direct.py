@@ -41,7 +41,7 @@ from ..numerics import newton, row_scaled
 from . import extended
 from .initial import InitialState, initial_state
 from .partition import (best_dependent, best_independent, choose_independent, complement, growth, partition,
-                        resolve_indices)
+                        partition_of, resolve_indices)
 from .parameters import takes_params
 from .tables import Tabular
 
@@ -181,15 +181,12 @@ def mass_conditioning(model, q, u, ind_u, t=0.0) -> float:
     scaled to unit size: infinite (or past 1e12) where the reduced mass matrix ``BᵀMB`` is
     singular, a motion of the independent speeds without inertia (massless bodies, a point-mass
     platform that can rotate), where ``u̇`` is not determined."""
-    M, J = model.dynamics(q, u, t)[0], model.velocity(q, t)[0]
-    ind, dep = list(ind_u), complement(model.n, ind_u)
-    B = np.zeros((model.n, len(ind)))
-    B[ind, np.arange(len(ind))] = 1.0
-    try:                                           # eq. (12)'s B from this J (partition() evaluated J again)
-        B[dep] = -np.linalg.solve(J[:, dep], J[:, ind]) if dep else 0.0
-    except np.linalg.LinAlgError:
-        return np.inf
+    M = model.dynamics(q, u, t)[0]
+    J, w = model.velocity(q, t)[:2]
+    B = partition_of(J, w, list(ind_u), complement(model.n, ind_u), check=False).B
     A = np.vstack([B.T @ M, J])
+    if not np.isfinite(A).all():                   # Ĵ exactly singular: B is NaN
+        return np.inf
     s = np.linalg.svd(row_scaled(A)[0], compute_uv=False)
     return float(s[0] / s[-1]) if s[-1] > 0 else np.inf
 

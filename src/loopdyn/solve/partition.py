@@ -58,6 +58,9 @@ def growth(J: np.ndarray, ind, dep) -> np.ndarray:
     return growth_and_sign(J, ind, dep)[0]
 
 
+LOGDET_FLOOR = -700      # log |det Ĵ| below which Ĵ counts as singular (e^-700: near the smallest double)
+
+
 def growth_and_sign(J: np.ndarray, ind, dep):
     """:func:`growth` and the sign of ``det Ĵ`` of the row-scaled ``J`` (0 where singular), each
     (…,): along a continuous motion the sign changes only through a singular configuration."""
@@ -70,7 +73,7 @@ def growth_and_sign(J: np.ndarray, ind, dep):
     A = row_scaled(J.reshape((-1,) + J.shape[-2:]))[0]
     Jhat = A[..., dep]
     sign, logdet = np.linalg.slogdet(Jhat)
-    ok = np.isfinite(logdet) & (logdet > -700)
+    ok = np.isfinite(logdet) & (logdet > LOGDET_FLOOR)
     g = np.full(len(A), np.inf)
     if len(ind) and ok.any():
         with np.errstate(all="ignore"):
@@ -89,7 +92,7 @@ def _growth_and_sign_one(A, ind, dep):
     d = np.diag(lu)
     with np.errstate(divide="ignore"):
         logdet = float(np.log(np.abs(d)).sum())
-    if info > 0 or not (np.isfinite(logdet) and logdet > -700):
+    if info > 0 or not (np.isfinite(logdet) and logdet > LOGDET_FLOOR):
         return np.array(np.inf), np.array(0.0)
     sign = float(np.prod(np.sign(d))) * (-1.0) ** int(np.count_nonzero(piv != np.arange(len(piv))))
     if not ind:
@@ -178,11 +181,17 @@ def partition(model, q, independent, t=0.0, check=True) -> Partition:
     """
     ind, dep = _split(model, independent)
     J, w = model.velocity(q, t)[:2]
+    return partition_of(J, w, ind, dep, q, model.coordinate_names, check)
+
+
+def partition_of(J, w, ind, dep, q=None, names=None, check=True) -> Partition:
+    """:func:`partition` from ``J`` (…, m, n) and ``w`` (…, m) already evaluated at ``q`` (named in
+    an error) for the independent speeds ``ind`` and the dependent ``dep``."""
     rhs = np.concatenate([-J[..., :, ind], -w[..., :, None]], axis=-1)
-    X, g = _solve_dependent(J, dep, rhs, q, names=model.coordinate_names, check=check)
-    shape = J.shape[:-2]
-    B = np.zeros(shape + (model.n, len(ind)))
-    d = np.zeros(shape + (model.n,))
+    X, g = _solve_dependent(J, dep, rhs, q, names=names, check=check)
+    shape, n = J.shape[:-2], J.shape[-1]
+    B = np.zeros(shape + (n, len(ind)))
+    d = np.zeros(shape + (n,))
     B[..., ind, range(len(ind))] = 1.0
     B[..., dep, :] = X[..., :, :-1]
     d[..., dep] = X[..., :, -1]
