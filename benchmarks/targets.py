@@ -5,7 +5,8 @@
 For the 2RSS+PPaP (with friction, as in ``run.py``'s peer table) and the five-bar: inverse
 dynamics through ``ld.inverse_dynamics``, the IK + ID pipeline from the end-effector motion, the
 compiled right-hand side batched (one state repeated, and along the motion), 1 s of simulation
-(and the part of it in the compiled loop, the rest being Python), the ID and the RHS on two
+(called three times in a row, its first call apart; and the part of it in the compiled loop,
+the rest being Python), the ID and the RHS on two
 threads, and Pinocchio in C++ on the same samples when built (``pin_cpp/driver.py``). Every route runs in turn, ``--rounds`` times, and each figure is the
 least of its rounds: on a machine shared with others (or whose speed changes by itself) the
 least is what both the route and its peer reach, so the ratios compare like with like. One
@@ -85,19 +86,29 @@ def _timed(call):
     return timed
 
 
+# The simulation runs SIM_CALLS times in a row each round, as run.py's median of consecutive calls
+# (and timeit) would; its first call, right after the 10,000-sample batches have emptied the
+# caches, is a row of its own (its Python takes 0.3-0.5 ms longer)
+SIM_CALLS = 3
+FIRST = {"1 s of simulation": "1 s of simulation, first call after the batches"}
+
+
 def measure(name, samples, rounds) -> dict:
     """The least over ``rounds`` of each route [µs per sample; ms for the simulation]."""
     out, peer = routes(name, samples)
     best = {}
     for _ in range(rounds):
         for key, (fn, n) in out.items():
-            SPENT[0] = 0.0
-            t0 = time.perf_counter()
-            fn()
-            best[key] = min(best.get(key, np.inf), (time.perf_counter() - t0) / n * 1e6)
-            if key == "1 s of simulation":
-                loop = "1 s of simulation, its compiled loop"
-                best[loop] = min(best.get(loop, np.inf), SPENT[0] / n * 1e6)
+            for call in range(SIM_CALLS if key == "1 s of simulation" else 1):
+                SPENT[0] = 0.0
+                t0 = time.perf_counter()
+                fn()
+                took = (time.perf_counter() - t0) / n * 1e6
+                label = key if call else FIRST.get(key, key)
+                best[label] = min(best.get(label, np.inf), took)
+                if key == "1 s of simulation":
+                    loop = "1 s of simulation, its compiled loop"
+                    best[loop] = min(best.get(loop, np.inf), SPENT[0] / n * 1e6)
         if peer is not None:
             cpp = peer()
             for key, label in (("id_us", "Pinocchio C++ ID"), ("kkt_us", "Pinocchio C++ KKT"),

@@ -75,7 +75,11 @@ def test_consistent_full_vectors_are_kept(crank):
     q0 = ld.assemble(crank, fixed=["q2"])
     u0 = ld.velocities(crank, q0, [3.0], ["q2"])
     r = ld.simulate(crank, (0, 0.01), q0, u0)
-    assert np.abs(r.q[0] - q0).max() < 1e-14 and np.abs(r.u[0] - u0).max() < 1e-12   # measured 0 and 1.4e-17
+    # bit for bit: consistent values are not moved by a minimum-norm correction of their rounding
+    assert np.array_equal(r.q[0], q0) and np.array_equal(r.u[0], u0) and not r.initial.projected
+    off = u0 + 1e-6
+    with pytest.raises(ld.InconsistentStateError):
+        ld.simulate(crank, (0, 0.01), q0, off)
 
 
 def test_output_times_and_span_are_checked(crank):

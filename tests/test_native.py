@@ -56,6 +56,21 @@ def test_forward_dynamics_matches_numpy(name):
         assert np.abs(J @ ud[0] + model.bias(q, u)).max() < 1e-10
 
 
+def test_the_compiled_residual_is_the_constraints_largest(rss):
+    _, model = rss
+    rng = np.random.default_rng(3)
+    q = ld.assemble(model) + 0.1 * rng.normal(size=(40, model.n))
+    t = np.linspace(0, 1, 40)
+    ref = np.abs(model.position(q, t)[0]).max()
+    lib = native(model)
+    assert ref > 1e-3 and abs(lib.residual(t, q) - ref) <= 1e-14 * ref
+    assert lib.residual(t[:1], ld.assemble(model)[None]) < 1e-12
+    q[7, 0] = np.nan
+    assert np.isnan(lib.residual(t, q))
+    with pytest.raises(ValueError, match="shape"):
+        lib.residual(t, q[:, :-1])
+
+
 def test_inverse_kinematics_and_dynamics_match_numpy(rss, monkeypatch):
     mech, model = rss
     traj = ld.Trajectory.from_spec(mech.trajectories["reference"], mech.t)

@@ -16,6 +16,7 @@ import numpy as np
 
 _D = ctypes.POINTER(ctypes.c_double)
 PAUSE_CPU = 0.2        # [s] of processor time between returns to Python
+CAPACITY = 1024       # output samples between returns (a return costs ~20 µs, 1024 steps ~10 ms)
 PAUSE_NFEV = 0         # ... or this many evaluations (0: no count; tests set it to check resuming)
 
 
@@ -97,8 +98,8 @@ class _Output:
     def __init__(self, lib, rec):
         self.rec, self.n = rec, lib.n
         self.t_eval = None if rec.t_eval is None else np.ascontiguousarray(rec.t_eval, dtype=float)
-        cap = 4096 if self.t_eval is None else max(1, len(self.t_eval) - rec.next)
-        self.t, self.q, self.u = np.zeros(cap), np.zeros((cap, lib.n)), np.zeros((cap, lib.n))
+        cap = CAPACITY if self.t_eval is None else max(1, min(CAPACITY, len(self.t_eval) - rec.next))
+        self.t, self.q, self.u = np.empty(cap), np.empty((cap, lib.n)), np.empty((cap, lib.n))
 
     def fields(self) -> dict:
         d = {name: getattr(self, name).ctypes.data_as(_D) for name in ("t", "q", "u")}

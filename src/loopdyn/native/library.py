@@ -383,6 +383,7 @@ class Library:
         lib.ld_inverse_dynamics.argtypes = [vp, i32, i32, vp, vp, vp, vp, vp, vp, dbl, dbl, vp, vp, vp, vp, vp]
         lib.ld_inverse_kinematics.argtypes = [vp, i32, i32, vp, vp, vp, vp, vp, vp, dbl, dbl, vp, vp, vp, vp, vp, vp, vp]
         lib.ld_simulate.argtypes = [vp, vp, vp]
+        lib.ld_residual.argtypes, lib.ld_residual.restype = [vp, i32, vp, vp], dbl
         for f in (lib.ld_forward_dynamics, lib.ld_inverse_dynamics, lib.ld_inverse_kinematics, lib.ld_simulate):
             f.restype = i32
         self.Rhs = type("Rhs", (ctypes.Structure,), {"_fields_": [
@@ -488,6 +489,13 @@ class Library:
         code = self.lib.ld_forward_dynamics(ptr(self.params), N, thread_count(N, threads), ptr(t), ptr(q), ptr(u), ptr(tau), ptr(ind), ptr(dep),
                                             ptr(qd), ptr(ud), ptr(bad))
         return CODES[code], qd, ud, int(bad[0])
+
+    def residual(self, t, q) -> float:
+        """``max |f(q, t)|`` over N samples ``t`` (N,), ``q`` (N, n) (NaN where one is NaN): the
+        position constraints' largest residual, from their values alone."""
+        t, N = self._samples(t)
+        q = self._rows("q", q, (N, self.n))
+        return float(self.lib.ld_residual(ptr(self.params), N, ptr(t), ptr(q)))
 
     def single(self, ind_u, dep_u, cond_limit=1e6, growth_limit=None) -> "Single":
         """The entry for one evaluation at a time from Python under the partition ``ind_u``,

@@ -715,6 +715,22 @@ int ld_simulate(const double *p, ld_rhs_t *c, ld_sim_t *s)
     WITH_WORK(ld_sim_work_t, w, (w->d.p = w->x.p = w->law.p = p, w->d.law = w->x.law = &w->law), simulate(c, s, w));
 }
 
+/* max_i |f_i(q, t)| over N samples (q N x LD_N): the constraint residual of a simulation's
+ * output (NaN where one is NaN), at the price of its Φ alone */
+double ld_residual(const double *p, int N, const double *t, const double *q)
+{
+    double f[SZ(LD_MH)] = {0}, most = 0.0;
+    for (int s = 0; s < N; s++) {
+        ld_position_f(q + s * LD_N, t[s], p, f);
+        for (int i = 0; i < LD_MH; i++) {
+            const double a = fabs(f[i]);
+            if (a != a) return a;
+            if (a > most) most = a;
+        }
+    }
+    return most;
+}
+
 int ld_sizes(int *out)
 {
     out[0] = LD_N; out[1] = LD_M; out[2] = LD_MH; out[3] = LD_K;

@@ -419,10 +419,18 @@ def simulate(model, t_span, q0=None, u0=None, tau=None, t_eval=None, method="DOP
         message = f"{more[1]} (the compiled run {message}; the reference path went on from t = {tk:.6g} s)"
     t_arr, q_arr, u_arr = rec.arrays(model.n)
     tau_arr = _inputs_along(fun_tau, t_arr, q_arr, u_arr, model.k)
-    res = float(np.abs(model.position(q_arr, t_arr)[0]).max()) if model.m_h and len(t_arr) else 0.0
+    res = _residual(lib, model, t_arr, q_arr)
     return SimulationResult(t_arr, q_arr, u_arr, tau_arr, tuple(model.coordinate_names), tuple(model.input_names),
                             status, message, int(nfev[0]), tuple(partitions), res, int(nfev[1]), start,
                             tuple(model.coordinate_units), tuple(model.input_units))
+
+
+def _residual(lib, model, t, q) -> float:
+    """max |f(q)| over the output samples, in compiled code where the run had it (the batched
+    Python evaluation took a tenth of a short run's time)."""
+    if not (model.m_h and len(t)):
+        return 0.0
+    return lib.residual(t, q) if lib else float(np.abs(model.position(q, t)[0]).max())
 
 
 def _output_times(t_eval, t0, t1):

@@ -121,7 +121,10 @@ def _speeds(model, q, given, t, project):
         return u, False
     J, w = model.velocity(q, t)[:2]
     scale = max(1.0, float(np.abs(u).max()))
+    limit = 1e-12 * scale * max(1.0, np.abs(J).max())      # consistent: as Newton's rule for the coordinates
     free = complement(model.n, given)
+    if not free and np.abs(J @ u + w).max() <= limit:
+        return u, False            # all given and consistent: kept as given (no pseudo-inverse to move them)
     if len(free) >= model.m:
         # the dependent speeds: the best-conditioned block among those not given; the other
         # speeds not given stay at rest
@@ -130,7 +133,7 @@ def _speeds(model, q, given, t, project):
         if rank(A, of=size_of(J)) == model.m:
             rhs = -(w + J @ u)
             u[dep] = np.linalg.solve(A, rhs)
-            if np.abs(J @ u + w).max() <= 1e-12 * scale * max(1.0, np.abs(J).max()):
+            if np.abs(J @ u + w).max() <= limit:
                 return u, False
             u[dep] = 0.0
     nearest = u - np.linalg.pinv(J) @ (J @ u + w)                 # minimum-norm correction
