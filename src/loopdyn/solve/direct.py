@@ -181,9 +181,8 @@ def mass_conditioning(model, q, u, ind_u, t=0.0) -> float:
     scaled to unit size: infinite (or past 1e12) where the reduced mass matrix ``BᵀMB`` is
     singular, a motion of the independent speeds without inertia (massless bodies, a point-mass
     platform that can rotate), where ``u̇`` is not determined."""
-    M = model.dynamics(q, u, t)[0]
-    J, w = model.velocity(q, t)[:2]
-    B = partition_of(J, w, list(ind_u), complement(model.n, ind_u), check=False).B
+    M, J = (model.dynamics(q, u, t)[i] for i in (0, 3))        # B needs no w: the dynamics' J serves
+    B = partition_of(J, np.zeros(model.m), list(ind_u), complement(model.n, ind_u), check=False).B
     A = np.vstack([B.T @ M, J])
     if not np.isfinite(A).all():                   # Ĵ exactly singular: B is NaN
         return np.inf
