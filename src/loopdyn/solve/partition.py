@@ -5,6 +5,7 @@ of it per sample (batched over a leading axis), never from a symbolic inverse.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -89,12 +90,12 @@ def _growth_and_sign_one(A, ind, dep):
     through LAPACK directly (what ``slogdet`` and ``solve`` each did again; a third of the time of
     a partition re-chosen mid-run went to their Python)."""
     lu, piv, info = scipy.linalg.lapack.dgetrf(A[:, dep])
-    d = np.diag(lu)
-    with np.errstate(divide="ignore"):
-        logdet = float(np.log(np.abs(d)).sum())
-    if info > 0 or not (np.isfinite(logdet) and logdet > LOGDET_FLOOR):
+    d = lu.diagonal().tolist()          # a few numbers: Python's math is quicker than NumPy's calls here
+    logdet = sum(math.log(abs(x)) for x in d) if all(d) else -math.inf
+    if info > 0 or not (math.isfinite(logdet) and logdet > LOGDET_FLOOR):
         return np.array(np.inf), np.array(0.0)
-    sign = float(np.prod(np.sign(d))) * (-1.0) ** int(np.count_nonzero(piv != np.arange(len(piv))))
+    swaps = sum(p != i for i, p in enumerate(piv.tolist()))
+    sign = -1.0 if (swaps + sum(x < 0 for x in d)) % 2 else 1.0
     if not ind:
         return np.array(1.0), np.array(sign)
     X = scipy.linalg.lapack.dgetrs(lu, piv, A[:, ind])[0]
