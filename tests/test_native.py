@@ -71,6 +71,44 @@ def test_the_compiled_residual_is_the_constraints_largest(rss):
         lib.residual(t, q[:, :-1])
 
 
+def _one_at_a_time(lib, t, q, u, ud, ind, dep, limit):
+    """The compiled ID sample by sample (the one-sample code): outputs, and the first failure."""
+    out, first = [], None
+    for i in range(len(t)):
+        r = lib.inverse_dynamics(t[i:i + 1], q[i:i + 1], u[i:i + 1], ud[i:i + 1], ind, dep, limit, threads=1)
+        if r[0] != "ok" and first is None:
+            first = (r[0], i)
+        out.append(r)
+    return [np.concatenate([o[k] for o in out]) for k in (1, 2, 4, 5)], first
+
+
+def test_inverse_dynamics_in_lanes_is_the_one_sample_code_bit_for_bit(rss):
+    """On the sparse path (the 2RSS+PPaP) batches of four samples share vector lanes: the outputs
+    must be those of one sample at a time to the bit, and a failure in a group must come out as
+    the one-sample code reports it (the first failing sample, its code)."""
+    mech, model = rss
+    traj = ld.Trajectory.from_spec(mech.trajectories["reference"], mech.t)
+    t = np.linspace(0, 1, 1003)                     # not a multiple of four: the last ones alone
+    kin = ld.inverse_kinematics(model, traj, t)
+    lib = native(model)
+    ind = choose_independent(model, kin.q[0])
+    dep = complement(model.n, ind)
+    ref, first = _one_at_a_time(lib, t, kin.q, kin.u, kin.ud, ind, dep, 1e6)
+    assert first is None
+    for threads in (1, 2):
+        code, tau, cond, bad, growth, sign = lib.inverse_dynamics(t, kin.q, kin.u, kin.ud, ind, dep, 1e6, threads=threads)
+        assert code == "ok" and bad == -1
+        for a, b in zip((tau, cond, growth, sign), ref):
+            assert a.tobytes() == b.tobytes()
+    ud = kin.ud.copy()
+    ud[402, 3] = np.nan                             # inside a group of four: a non-finite τ there
+    limit = float(np.median(np.maximum(ref[1], ref[2])))    # ... or a limit half the samples pass
+    for case in ((ud, 1e6), (kin.ud, limit)):
+        want = _one_at_a_time(lib, t, kin.q, kin.u, case[0], ind, dep, case[1])[1]
+        got = lib.inverse_dynamics(t, kin.q, kin.u, case[0], ind, dep, case[1], threads=1)
+        assert want is not None and (got[0], got[3]) == want
+
+
 def test_inverse_kinematics_and_dynamics_match_numpy(rss, monkeypatch):
     mech, model = rss
     traj = ld.Trajectory.from_spec(mech.trajectories["reference"], mech.t)

@@ -159,6 +159,157 @@ static double lu_inverse_norm1(const double *lu, const int *piv)
     return norm1(LD_P, Ainv);
 }
 
+/* --- inverse dynamics LD_W samples at a time, in the lanes of a vector (GCC, AVX2; the sparse path) --
+ * The chain after the groups is mostly short dependency chains (the band LU's divisions, the
+ * solves' sums): LD_W samples side by side in the lanes of one register run them at once.  The
+ * same arithmetic in the same order as the one-sample code, lane by lane, with its branches as
+ * selects: the row swaps of each lane's own pivots, and the zero multipliers the one-sample code
+ * skips computed (x - 0 y is x for finite y; a zero may change its sign).  The results are those
+ * of the one-sample code bit for bit (tests/test_native.py).  A group of samples with any lane
+ * off the one-sample code's usual way (a singular or degenerate Ĵ, a growth or a condition past
+ * its limit, a non-finite τ, a BᵀQ whose condition needs the LU inverse) is done again one
+ * sample at a time, which then reports it as always.  On a processor without AVX2 (asked at
+ * run time) every sample goes one at a time. */
+#if LD_SPARSE && LD_M && LD_K == LD_P && defined(LD_THREADS) && defined(__GNUC__) && !defined(__clang__) && \
+    (defined(__x86_64__) || defined(__i386__))
+#define LD_LANES 1
+#define LD_W 4
+#define LD_LANE_CODE __attribute__((target("avx2")))
+/* aligned as a double: the work arrays come from calloc (16 bytes), the loads are unaligned ones */
+typedef double ld_v __attribute__((vector_size(8 * LD_W), aligned(8)));
+typedef long long ld_vm __attribute__((vector_size(8 * LD_W), aligned(8)));
+
+#define V_ALL(x) ((ld_v){0} + (x))
+#define VM_ALL(x) ((ld_vm){0} + (x))
+#define V_ABS(x) ((ld_v)((ld_vm)(x) & VM_ALL(0x7fffffffffffffffLL)))
+#define V_SEL(m, a, b) ((ld_v)(((ld_vm)(a) & (m)) | ((ld_vm)(b) & ~(m))))
+#define V_BAD(x) (~(V_ABS(x) < INFINITY))                      /* NaN or inf */
+#define V_SWAP(m, x, y) do { const ld_v a_ = *(x), b_ = *(y); *(x) = V_SEL(m, b_, a_); *(y) = V_SEL(m, a_, b_); } while (0)
+#define V_GATHER(arrays, at) ((ld_v){(arrays)[0][at], (arrays)[1][at], (arrays)[2][at], (arrays)[3][at]})
+
+LD_LANE_CODE static inline int v_any(ld_vm m)
+{
+    long long any = 0;
+    for (int l = 0; l < LD_W; l++) any |= m[l];
+    return any != 0;
+}
+
+typedef struct {
+    ld_v band[SZ(LD_M * 3 * LD_M)], dinv[SZ(LD_M)], Y[SZ(LD_M * (LD_P + 1))], X[SZ(LD_M * (LD_P + 1))];
+    ld_v B[SZ(LD_N * LD_P)], r[LD_N], A[SZ(LD_P * LD_P)], tau[SZ(LD_P)];
+    ld_vm piv[SZ(LD_M)], apiv[SZ(LD_P)];
+    /* the groups of the other samples (the first one's in the work arrays) */
+    double M[LD_W - 1][LD_N * LD_N], h[LD_W - 1][LD_N], Q[LD_W - 1][SZ(LD_N * LD_K)], J[LD_W - 1][SZ(LD_M * LD_N)];
+} ld_lanes_t;
+
+/* band_fill(), band_lu(), band_solve() and band_unpermute_max() of eliminate() without w for the
+ * LD_W J's (pattern pat) in the lanes: X, *growth per lane; the lanes that failed as a mask */
+LD_LANE_CODE static ld_vm lanes_eliminate(ld_lanes_t *L, const ld_plan_t *P, const ld_pattern_t *pat,
+                                          const double *const *J, ld_v *growth)
+{
+    const int rows = LD_M, nind = LD_P, cols = nind + 1, kl = P->kl, w = P->kl + P->ku, st = P->ld - 1;
+    ld_v *restrict band = L->band, *restrict Y = L->Y;
+    ld_vm bad = VM_ALL(0);
+    memset(band, 0, sizeof(ld_v) * rows * P->ld);
+    memset(Y, 0, sizeof(ld_v) * rows * cols);
+    for (int i = 0; i < rows; i++) {
+        ld_v big = V_ALL(0.0);
+        for (int e = pat->ptr[i]; e < pat->ptr[i + 1]; e++) {
+            const ld_v x = V_ABS(V_GATHER(J, i * LD_N + pat->col[e]));
+            big = V_SEL(x > big, x, big);
+        }
+        const ld_v sc = V_SEL(big > 0.0, 1.0 / big, V_ALL(1.0));
+        for (int e = pat->ptr[i]; e < pat->ptr[i + 1]; e++) {
+            const int to = P->to[e];
+            const ld_v x = V_GATHER(J, i * LD_N + pat->col[e]);
+            if (to >= 0) band[to] = sc * x;
+            else Y[-1 - to] = -sc * x;
+        }
+    }
+    ld_v *a = band + kl;
+    for (int k = 0; k < rows; k++) {                               /* band_lu_k() */
+        const int last = k + kl < rows - 1 ? k + kl : rows - 1, end = k + w < rows - 1 ? k + w : rows - 1;
+        ld_vm p = VM_ALL(k);
+        ld_v big = V_ABS(a[k * st + k]);
+        for (int i = k + 1; i <= last; i++) {
+            const ld_v x = V_ABS(a[i * st + k]);
+            const ld_vm m = x > big;
+            big = V_SEL(m, x, big);
+            p = (p & ~m) | (VM_ALL(i) & m);
+        }
+        L->piv[k] = p;
+        bad |= ~(big > 0.0) | V_BAD(big);
+        ld_v *restrict rk = a + k * st;
+        for (int i = k + 1; i <= last; i++) {
+            const ld_vm m = p == i;
+            if (v_any(m))
+                for (int j = k; j <= end; j++) V_SWAP(m, rk + j, a + i * st + j);
+        }
+        const ld_v inv = L->dinv[k] = 1.0 / rk[k];
+        for (int i = k + 1; i <= last; i++) {
+            ld_v *restrict ri = a + i * st;
+            const ld_v l = ri[k] * inv;
+            ri[k] = l;
+            for (int j = k + 1; j <= end; j++) ri[j] -= l * rk[j];
+        }
+    }
+    ld_v lo = V_ALL(INFINITY), hi = V_ALL(0.0);                    /* degenerate() */
+    for (int k = 0; k < rows; k++) {
+        const ld_v v = V_ABS(L->dinv[k]);
+        lo = V_SEL(v < lo, v, lo);
+        hi = V_SEL(v > hi, v, hi);
+    }
+    bad |= ~(lo > 64.0 * DBL_EPSILON * hi);
+    for (int k = 0; k < rows; k++) {                               /* band_solve_n(), nind right-hand sides */
+        const int last = k + kl < rows - 1 ? k + kl : rows - 1;
+        ld_v *restrict bk = Y + k * cols;
+        for (int i = k + 1; i <= last; i++) {
+            const ld_vm m = L->piv[k] == i;
+            if (v_any(m))
+                for (int j = 0; j < nind; j++) V_SWAP(m, bk + j, Y + i * cols + j);
+        }
+        for (int i = k + 1; i <= last; i++) {
+            const ld_v l = a[i * st + k];
+            for (int j = 0; j < nind; j++) Y[i * cols + j] -= l * bk[j];
+        }
+    }
+    for (int i = rows - 1; i >= 0; i--) {
+        const int end = i + w < rows - 1 ? i + w : rows - 1;
+        const ld_v *ri = a + i * st;
+        ld_v *restrict bi = Y + i * cols, acc[SZ(LD_P)];
+        for (int j = 0; j < nind; j++) acc[j] = bi[j];
+        for (int k = i + 1; k <= end; k++)
+            for (int j = 0; j < nind; j++) acc[j] -= ri[k] * Y[k * cols + j];
+        for (int j = 0; j < nind; j++) bi[j] = acc[j] * L->dinv[i];
+    }
+    ld_v most = V_ALL(0.0);                                        /* band_unpermute_max() */
+    ld_vm nan = VM_ALL(0);
+    for (int s = 0; s < rows; s++) {
+        const ld_v *y = Y + s * cols;
+        ld_v *x = L->X + P->order[s] * cols;
+        for (int c = 0; c < cols; c++) {
+            x[c] = y[c];
+            if (c < cols - 1) most = V_SEL(V_ABS(y[c]) > most, V_ABS(y[c]), most);
+            nan |= y[c] != y[c];
+        }
+    }
+    *growth = most;
+    return bad | nan | V_BAD(most);
+}
+
+/* The sign of det Ĵ (factor_sign()) or of det BᵀQ (lu_sign()) per lane, from the pivots and the
+ * diagonal of U (diag[k * step]) */
+LD_LANE_CODE static ld_v lanes_sign(double sign, int n, const ld_vm *piv, const ld_v *diag, int step)
+{
+    ld_v out = V_ALL(sign);
+    for (int k = 0; k < n; k++) {
+        out = V_SEL(piv[k] != k, -out, out);
+        out = V_SEL(diag[k * step] < 0.0, -out, out);
+    }
+    return out;
+}
+#endif
+
 /* --- inverse dynamics over N samples: Bᵀ Q τ = Bᵀ (M u̇ + h), eq. (19) ----------------------------- */
 typedef struct {
     double M[LD_N * LD_N], h[LD_N], Q[SZ(LD_N * LD_K)], J[SZ(LD_M * LD_N)];
@@ -166,7 +317,123 @@ typedef struct {
     int piv[SZ(LD_P)];
     ld_factor_t F;
     const double *p;
+#ifdef LD_LANES
+    ld_lanes_t lanes;
+#endif
 } ld_id_work_t;
+
+#ifdef LD_LANES
+/* Samples s .. s + LD_W - 1 of inverse_dynamics() (its arguments) in the lanes: LD_OK with their
+ * outputs written, or not (then nothing written that the one-sample code does not write again). */
+LD_LANE_CODE static int lanes_inverse(ld_id_work_t *w, ld_lanes_t *L, int s, const double *t, const double *q,
+                                      const double *u, const double *ud, const int *ind_u, const int *dep_u,
+                                      double growth_limit, double cond_limit, double *tau, double *cond,
+                                      double *growth_out, double *sign_out)
+{
+    ld_plan_t *P = &w->F.plan;
+    const ld_pattern_t *pj = LD_PATTERN(J), *pm = LD_PATTERN(M), *pq = LD_PATTERN(Q);
+    const double *M[LD_W], *h[LD_W], *Q[LD_W], *J[LD_W], *uds[LD_W];
+    for (int l = 0; l < LD_W; l++) {
+        double *Ml = l ? L->M[l - 1] : w->M, *hl = l ? L->h[l - 1] : w->h, *Ql = l ? L->Q[l - 1] : w->Q;
+        double *Jl = l ? L->J[l - 1] : w->J;
+        ld_dynamics_id(q + (s + l) * LD_N, u + (s + l) * LD_N, t[s + l], w->p, Ml, hl, Ql, Jl);
+        M[l] = Ml, h[l] = hl, Q[l] = Ql, J[l] = Jl, uds[l] = ud + (s + l) * LD_N;
+    }
+    if (!plan_fits(P, pj, LD_M, ind_u, dep_u)) plan_make(P, pj, LD_M, ind_u, dep_u);
+    ld_v growth;
+    ld_vm bad = lanes_eliminate(L, P, pj, J, &growth);
+    bad |= ~(growth < growth_limit);
+    if (v_any(bad)) return LD_FAILED;
+    const ld_v sign_j = lanes_sign(P->sign, LD_M, L->piv, L->band + P->kl, P->ld);
+    memset(L->B, 0, sizeof(L->B));                                 /* spread() */
+    for (int j = 0; j < LD_P; j++) L->B[ind_u[j] * LD_P + j] = V_ALL(1.0);
+    for (int i = 0; i < LD_M; i++)
+        for (int j = 0; j < LD_P; j++) L->B[dep_u[i] * LD_P + j] = L->X[i * (LD_P + 1) + j];
+    for (int i = 0; i < LD_N; i++) {                               /* mv(): r = h + M u̇ */
+        ld_v v = V_GATHER(h, i);
+        for (int e = pm->ptr[i]; e < pm->ptr[i + 1]; e++) {
+            const int c = pm->col[e];
+            v += V_GATHER(M, i * LD_N + c) * V_GATHER(uds, c);
+        }
+        L->r[i] = v;
+    }
+    for (int r = 0; r < LD_P; r++) {                               /* project_rows(): BᵀQ and Bᵀr */
+        ld_v v = V_ALL(0.0), acc[SZ(LD_K)];
+        for (int c = 0; c < LD_P; c++) acc[c] = V_ALL(0.0);
+        for (int i = 0; i < LD_N; i++) {
+            const ld_v b = L->B[i * LD_P + r];
+            if (!v_any(b != 0.0)) continue;
+            v += b * L->r[i];
+            for (int e = pq->ptr[i]; e < pq->ptr[i + 1]; e++) {
+                const int c = pq->col[e];
+                acc[c] += b * V_GATHER(Q, i * SZ(LD_K) + c);
+            }
+        }
+        for (int c = 0; c < LD_P; c++) L->A[r * LD_P + c] = acc[c];
+        L->tau[r] = v;
+    }
+    ld_v *A = L->A, norm_a = V_ALL(0.0), small;                   /* norm1() */
+    for (int j = 0; j < LD_P; j++) {
+        ld_v c = V_ALL(0.0);
+        for (int i = 0; i < LD_P; i++) c += V_ABS(A[i * LD_P + j]);
+        norm_a = V_SEL(c > norm_a, c, norm_a);
+    }
+    for (int l = 0; l < LD_W; l++) {                               /* adjugate_norm1(), lane by lane */
+        double a[SZ(LD_P * LD_P)];
+        for (int i = 0; i < LD_P * LD_P; i++) a[i] = A[i][l];
+        small[l] = LD_P <= 3 && norm_a[l] > 1e-100 && norm_a[l] < 1e100 ? adjugate_norm1(a) : NAN;
+    }
+    bad = ~(small > 0.0) | V_BAD(small);                           /* the LU inverse's case: one at a time */
+    for (int k = 0; k < LD_P; k++) {                               /* lu() */
+        ld_vm p = VM_ALL(k);
+        ld_v big = V_ABS(A[k * LD_P + k]);
+        for (int i = k + 1; i < LD_P; i++) {
+            const ld_v x = V_ABS(A[i * LD_P + k]);
+            const ld_vm m = x > big;
+            big = V_SEL(m, x, big);
+            p = (p & ~m) | (VM_ALL(i) & m);
+        }
+        L->apiv[k] = p;
+        bad |= ~(big > 0.0) | V_BAD(big);
+        for (int i = k + 1; i < LD_P; i++) {
+            const ld_vm m = p == i;
+            if (v_any(m))
+                for (int j = 0; j < LD_P; j++) V_SWAP(m, A + k * LD_P + j, A + i * LD_P + j);
+        }
+        const ld_v inv = 1.0 / A[k * LD_P + k];
+        for (int i = k + 1; i < LD_P; i++) {
+            const ld_v l = A[i * LD_P + k] * inv;
+            A[i * LD_P + k] = l;
+            for (int j = k + 1; j < LD_P; j++) A[i * LD_P + j] -= l * A[k * LD_P + j];
+        }
+    }
+    if (v_any(bad)) return LD_FAILED;
+    const ld_v sign = sign_j * lanes_sign(1.0, LD_P, L->apiv, A, LD_P + 1);
+    ld_v *b = L->tau;                                              /* lu_solve(), one right-hand side */
+    for (int k = 0; k < LD_P - 1; k++)
+        for (int i = k + 1; i < LD_P; i++) {
+            const ld_vm m = L->apiv[k] == i;
+            if (v_any(m)) V_SWAP(m, b + k, b + i);
+        }
+    for (int i = 1; i < LD_P; i++)
+        for (int k = 0; k < i; k++) b[i] -= A[i * LD_P + k] * b[k];
+    for (int i = LD_P - 1; i >= 0; i--) {
+        for (int k = i + 1; k < LD_P; k++) b[i] -= A[i * LD_P + k] * b[k];
+        b[i] /= A[i * LD_P + i];
+    }
+    const ld_v c = norm_a * small;
+    bad = ~(c < cond_limit);
+    for (int j = 0; j < LD_K; j++) bad |= V_BAD(b[j]);
+    if (v_any(bad)) return LD_FAILED;
+    for (int l = 0; l < LD_W; l++) {
+        for (int j = 0; j < LD_K; j++) tau[(s + l) * SZ(LD_K) + j] = b[j][l];
+        cond[s + l] = c[l];
+        growth_out[s + l] = growth[l];
+        sign_out[s + l] = sign[l];
+    }
+    return LD_OK;
+}
+#endif
 
 static int inverse_dynamics(ld_id_work_t *w, int N, const double *t, const double *q, const double *u,
                             const double *ud, const int *ind_u, const int *dep_u, double growth_limit,
@@ -176,7 +443,18 @@ static int inverse_dynamics(ld_id_work_t *w, int N, const double *t, const doubl
     double *restrict B = w->B, *restrict A = w->A, *restrict r = w->r;
     int *piv = w->piv;
     if (LD_K != LD_P) return LD_FAILED;
+#ifdef LD_LANES
+    __builtin_cpu_init();
+    const int lanes = __builtin_cpu_supports("avx2");
+#endif
     for (int s = 0; s < N; s++) {
+#ifdef LD_LANES
+        if (lanes && s + LD_W <= N && lanes_inverse(w, &w->lanes, s, t, q, u, ud, ind_u, dep_u, growth_limit, cond_limit,
+                                                   tau, cond, growth_out, sign_out) == LD_OK) {
+            s += LD_W - 1;
+            continue;
+        }
+#endif
         const double *qs = q + s * LD_N, *us = u + s * LD_N, *uds = ud + s * LD_N;
         double growth = 0.0;
         *bad = s;
