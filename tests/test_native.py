@@ -8,7 +8,7 @@ import pytest
 import loopdyn as ld
 from loopdyn.cache import cached_model
 from loopdyn.native.library import build, native
-from loopdyn.solve.partition import choose_independent, complement, partition
+from loopdyn.solve.partition import choose_independent, complement, default_independent, partition
 
 
 @pytest.fixture(scope="module")
@@ -107,6 +107,34 @@ def test_inverse_dynamics_in_lanes_is_the_one_sample_code_bit_for_bit(rss):
         want = _one_at_a_time(lib, t, kin.q, kin.u, case[0], ind, dep, case[1])[1]
         got = lib.inverse_dynamics(t, kin.q, kin.u, case[0], ind, dep, case[1], threads=1)
         assert want is not None and (got[0], got[3]) == want
+
+
+def test_forward_dynamics_in_lanes_is_the_one_sample_code_bit_for_bit(rss):
+    """The batched RHS in lanes (the 2RSS+PPaP): along the motion, where B's growth passes the
+    refinement's threshold at every sample (each lane refines on its own), and at one state under
+    random inputs, the outputs of one sample at a time to the bit; a NaN in one sample of a group
+    fails as the one-sample code does."""
+    mech, model = rss
+    traj = ld.Trajectory.from_spec(mech.trajectories["reference"], mech.t)
+    t = np.linspace(0, 1, 403)
+    kin = ld.inverse_kinematics(model, traj, t)
+    lib = native(model)
+    ind = default_independent(model, kin.q[0])          # the actuators: growth 6.8-7.9, refined (chain.c)
+    dep = complement(model.n, ind)
+    assert lib.inverse_dynamics(t, kin.q, kin.u, kin.ud, ind, dep, 1e9)[4].min() > 4.0
+    rng = np.random.default_rng(5)
+    tau = rng.normal(size=(len(t), model.k))
+    one = (np.zeros(len(t)), np.tile(kin.q[7], (len(t), 1)), np.tile(kin.u[7], (len(t), 1)))
+    for T, Q, U in ((t, kin.q, kin.u), one):
+        single = [lib.forward_dynamics(T[i:i + 1], Q[i:i + 1], U[i:i + 1], tau[i:i + 1], ind, dep) for i in range(len(t))]
+        for threads in (1, 2):
+            code, qd, ud, bad = lib.forward_dynamics(T, Q, U, tau, ind, dep, threads=threads)
+            assert code == "ok" and bad == -1
+            assert qd.tobytes() == np.vstack([x[1] for x in single]).tobytes()
+            assert ud.tobytes() == np.vstack([x[2] for x in single]).tobytes()
+    U = kin.u.copy()
+    U[201, 4] = np.nan
+    assert lib.forward_dynamics(t, kin.q, U, tau, ind, dep, threads=1)[::3] == ("singular", 201)
 
 
 def test_inverse_kinematics_and_dynamics_match_numpy(rss, monkeypatch):

@@ -73,11 +73,387 @@ static int in_blocks(ld_block_fn fn, const void *args, int N, int T, int *bad)
     return LD_OK;
 }
 
+/* --- LD_W samples at a time, in the lanes of a vector (GCC, AVX2; the sparse path) -------------------
+ * The chain after the groups is mostly short dependency chains (the band LU's divisions, the
+ * solves' sums): LD_W samples side by side in the lanes of one register run them at once.  The
+ * same arithmetic in the same order as the one-sample code, lane by lane, with its branches as
+ * selects: the row swaps of each lane's own pivots, and the zero multipliers the one-sample code
+ * skips computed (x - 0 y is x for finite y; a zero may change its sign).  The results are those
+ * of the one-sample code bit for bit (tests/test_native.py).  A group of samples with any lane
+ * off the one-sample code's usual way (a singular or degenerate Ĵ, a growth or a condition past
+ * its limit, a non-finite τ, a BᵀQ whose condition needs the LU inverse) is done again one
+ * sample at a time, which then reports it as always.  On a processor without AVX2 (asked at
+ * run time) every sample goes one at a time. */
+#if LD_SPARSE && LD_M && defined(LD_THREADS) && defined(__GNUC__) && !defined(__clang__) && \
+    (defined(__x86_64__) || defined(__i386__))
+#define LD_LANES 1
+#define LD_W 4
+/* samples one at a time after a group the lanes gave back (the batched RHS along a motion whose
+ * partition grows past LD_REFINE_ABOVE everywhere would otherwise try every group twice) */
+#define LD_LANES_WAIT 64
+#define LD_LANE_CODE __attribute__((target("avx2")))
+/* aligned as a double: the work arrays come from calloc (16 bytes), the loads are unaligned ones */
+typedef double ld_v __attribute__((vector_size(8 * LD_W), aligned(8)));
+typedef long long ld_vm __attribute__((vector_size(8 * LD_W), aligned(8)));
+
+#define V_ALL(x) ((ld_v){0} + (x))
+#define VM_ALL(x) ((ld_vm){0} + (x))
+#define V_ABS(x) ((ld_v)((ld_vm)(x) & VM_ALL(0x7fffffffffffffffLL)))
+#define V_SEL(m, a, b) ((ld_v)(((ld_vm)(a) & (m)) | ((ld_vm)(b) & ~(m))))
+#define V_BAD(x) (~(V_ABS(x) < INFINITY))                      /* NaN or inf */
+#define V_SWAP(m, x, y) do { const ld_v a_ = *(x), b_ = *(y); *(x) = V_SEL(m, b_, a_); *(y) = V_SEL(m, a_, b_); } while (0)
+#define V_GATHER(arrays, at) ((ld_v){(arrays)[0][at], (arrays)[1][at], (arrays)[2][at], (arrays)[3][at]})
+
+LD_LANE_CODE static inline int v_any(ld_vm m)
+{
+    long long any = 0;
+    for (int l = 0; l < LD_W; l++) any |= m[l];
+    return any != 0;
+}
+
+/* whether this processor has AVX2 (GCC's record of it, filled once) */
+static int lanes_available(void)
+{
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("avx2");
+}
+
+typedef struct {
+    ld_v band[SZ(LD_M * 3 * LD_M)], dinv[SZ(LD_M)], Y[SZ(LD_M * (LD_P + 1))], X[SZ(LD_M * (LD_P + 1))];
+    ld_v sc[SZ(LD_M)], B[SZ(LD_N * LD_P)], r[LD_N], A[SZ(LD_P * LD_P)], tau[SZ(LD_P)], MB[SZ(LD_N * LD_P)];
+    ld_v f[LD_N], d[LD_N], rest[LD_N];
+    ld_vm piv[SZ(LD_M)], apiv[SZ(LD_P)];
+    /* the groups of the other samples (the first one's in the work arrays) */
+    double M[LD_W - 1][LD_N * LD_N], h[LD_W - 1][LD_N], Q[LD_W - 1][SZ(LD_N * LD_K)], J[LD_W - 1][SZ(LD_M * LD_N)];
+    double bias[LD_W - 1][SZ(LD_M)], V[LD_W - 1][LD_N * LD_N], wk[LD_W - 1][LD_N];
+} ld_lanes_t;
+
+/* band_solve_n() in the lanes: nrhs right-hand sides b (rows x nrhs, row stride ldb) */
+LD_LANE_CODE static void lanes_band_solve(const ld_lanes_t *L, const ld_plan_t *P, ld_v *b, int nrhs, int ldb)
+{
+    const int rows = LD_M, kl = P->kl, w = P->kl + P->ku, st = P->ld - 1;
+    const ld_v *a = L->band + kl;
+    for (int k = 0; k < rows; k++) {
+        const int last = k + kl < rows - 1 ? k + kl : rows - 1;
+        ld_v *restrict bk = b + k * ldb;
+        for (int i = k + 1; i <= last; i++) {
+            const ld_vm m = L->piv[k] == i;
+            if (v_any(m))
+                for (int j = 0; j < nrhs; j++) V_SWAP(m, bk + j, b + i * ldb + j);
+        }
+        for (int i = k + 1; i <= last; i++) {
+            const ld_v l = a[i * st + k];
+            for (int j = 0; j < nrhs; j++) b[i * ldb + j] -= l * bk[j];
+        }
+    }
+    for (int i = rows - 1; i >= 0; i--) {
+        const int end = i + w < rows - 1 ? i + w : rows - 1;
+        const ld_v *ri = a + i * st;
+        ld_v *restrict bi = b + i * ldb, acc[SZ(LD_P + 1)];
+        for (int j = 0; j < nrhs; j++) acc[j] = bi[j];
+        for (int k = i + 1; k <= end; k++)
+            for (int j = 0; j < nrhs; j++) acc[j] -= ri[k] * b[k * ldb + j];
+        for (int j = 0; j < nrhs; j++) bi[j] = acc[j] * L->dinv[i];
+    }
+}
+
+/* lu() of LD_P x LD_P matrices A in the lanes, each lane its own pivots; the lanes where a pivot is
+ * zero or not finite as a mask */
+LD_LANE_CODE static ld_vm lanes_lu(ld_v *A, ld_vm *piv)
+{
+    ld_vm bad = VM_ALL(0);
+    for (int k = 0; k < LD_P; k++) {
+        ld_vm p = VM_ALL(k);
+        ld_v big = V_ABS(A[k * LD_P + k]);
+        for (int i = k + 1; i < LD_P; i++) {
+            const ld_v x = V_ABS(A[i * LD_P + k]);
+            const ld_vm m = x > big;
+            big = V_SEL(m, x, big);
+            p = (p & ~m) | (VM_ALL(i) & m);
+        }
+        piv[k] = p;
+        bad |= ~(big > 0.0) | V_BAD(big);
+        for (int i = k + 1; i < LD_P; i++) {
+            const ld_vm m = p == i;
+            if (v_any(m))
+                for (int j = 0; j < LD_P; j++) V_SWAP(m, A + k * LD_P + j, A + i * LD_P + j);
+        }
+        const ld_v inv = 1.0 / A[k * LD_P + k];
+        for (int i = k + 1; i < LD_P; i++) {
+            const ld_v l = A[i * LD_P + k] * inv;
+            A[i * LD_P + k] = l;
+            for (int j = k + 1; j < LD_P; j++) A[i * LD_P + j] -= l * A[k * LD_P + j];
+        }
+    }
+    return bad;
+}
+
+/* lu_solve() with lanes_lu()'s factors for one right-hand side b (LD_P) */
+LD_LANE_CODE static void lanes_lu_solve(const ld_v *A, const ld_vm *piv, ld_v *b)
+{
+    for (int k = 0; k < LD_P - 1; k++)
+        for (int i = k + 1; i < LD_P; i++) {
+            const ld_vm m = piv[k] == i;
+            if (v_any(m)) V_SWAP(m, b + k, b + i);
+        }
+    for (int i = 1; i < LD_P; i++)
+        for (int k = 0; k < i; k++) b[i] -= A[i * LD_P + k] * b[k];
+    for (int i = LD_P - 1; i >= 0; i--) {
+        for (int k = i + 1; k < LD_P; k++) b[i] -= A[i * LD_P + k] * b[k];
+        b[i] /= A[i * LD_P + i];
+    }
+}
+
+/* band_fill(), band_lu(), band_solve() and band_unpermute_max() of eliminate() without w for the
+ * LD_W J's (pattern pat) in the lanes: X, *growth per lane; the lanes that failed as a mask */
+LD_LANE_CODE static ld_vm lanes_eliminate(ld_lanes_t *L, const ld_plan_t *P, const ld_pattern_t *pat,
+                                          const double *const *J, ld_v *growth)
+{
+    const int rows = LD_M, nind = LD_P, cols = nind + 1, kl = P->kl, w = P->kl + P->ku, st = P->ld - 1;
+    ld_v *restrict band = L->band, *restrict Y = L->Y;
+    ld_vm bad = VM_ALL(0);
+    memset(band, 0, sizeof(ld_v) * rows * P->ld);
+    memset(Y, 0, sizeof(ld_v) * rows * cols);
+    for (int i = 0; i < rows; i++) {
+        ld_v big = V_ALL(0.0);
+        for (int e = pat->ptr[i]; e < pat->ptr[i + 1]; e++) {
+            const ld_v x = V_ABS(V_GATHER(J, i * LD_N + pat->col[e]));
+            big = V_SEL(x > big, x, big);
+        }
+        const ld_v sc = L->sc[i] = V_SEL(big > 0.0, 1.0 / big, V_ALL(1.0));
+        for (int e = pat->ptr[i]; e < pat->ptr[i + 1]; e++) {
+            const int to = P->to[e];
+            const ld_v x = V_GATHER(J, i * LD_N + pat->col[e]);
+            if (to >= 0) band[to] = sc * x;
+            else Y[-1 - to] = -sc * x;
+        }
+    }
+    ld_v *a = band + kl;
+    for (int k = 0; k < rows; k++) {                               /* band_lu_k() */
+        const int last = k + kl < rows - 1 ? k + kl : rows - 1, end = k + w < rows - 1 ? k + w : rows - 1;
+        ld_vm p = VM_ALL(k);
+        ld_v big = V_ABS(a[k * st + k]);
+        for (int i = k + 1; i <= last; i++) {
+            const ld_v x = V_ABS(a[i * st + k]);
+            const ld_vm m = x > big;
+            big = V_SEL(m, x, big);
+            p = (p & ~m) | (VM_ALL(i) & m);
+        }
+        L->piv[k] = p;
+        bad |= ~(big > 0.0) | V_BAD(big);
+        ld_v *restrict rk = a + k * st;
+        for (int i = k + 1; i <= last; i++) {
+            const ld_vm m = p == i;
+            if (v_any(m))
+                for (int j = k; j <= end; j++) V_SWAP(m, rk + j, a + i * st + j);
+        }
+        const ld_v inv = L->dinv[k] = 1.0 / rk[k];
+        for (int i = k + 1; i <= last; i++) {
+            ld_v *restrict ri = a + i * st;
+            const ld_v l = ri[k] * inv;
+            ri[k] = l;
+            for (int j = k + 1; j <= end; j++) ri[j] -= l * rk[j];
+        }
+    }
+    ld_v lo = V_ALL(INFINITY), hi = V_ALL(0.0);                    /* degenerate() */
+    for (int k = 0; k < rows; k++) {
+        const ld_v v = V_ABS(L->dinv[k]);
+        lo = V_SEL(v < lo, v, lo);
+        hi = V_SEL(v > hi, v, hi);
+    }
+    bad |= ~(lo > 64.0 * DBL_EPSILON * hi);
+    lanes_band_solve(L, P, Y, nind, cols);
+    ld_v most = V_ALL(0.0);                                        /* band_unpermute_max() */
+    ld_vm nan = VM_ALL(0);
+    for (int s = 0; s < rows; s++) {
+        const ld_v *y = Y + s * cols;
+        ld_v *x = L->X + P->order[s] * cols;
+        for (int c = 0; c < cols; c++) {
+            x[c] = y[c];
+            if (c < cols - 1) most = V_SEL(V_ABS(y[c]) > most, V_ABS(y[c]), most);
+            nan |= y[c] != y[c];
+        }
+    }
+    *growth = most;
+    return bad | nan | V_BAD(most);
+}
+
+/* The sign of det Ĵ (factor_sign()) or of det BᵀQ (lu_sign()) per lane, from the pivots and the
+ * diagonal of U (diag[k * step]) */
+LD_LANE_CODE static ld_v lanes_sign(double sign, int n, const ld_vm *piv, const ld_v *diag, int step)
+{
+    ld_v out = V_ALL(sign);
+    for (int k = 0; k < n; k++) {
+        out = V_SEL(piv[k] != k, -out, out);
+        out = V_SEL(diag[k * step] < 0.0, -out, out);
+    }
+    return out;
+}
+/* max_abs() per lane: NaN where a lane holds one */
+LD_LANE_CODE static ld_v lanes_max_abs(int n, const ld_v *x)
+{
+    ld_v most = V_ALL(0.0);
+    ld_vm nan = VM_ALL(0);
+    for (int i = 0; i < n; i++) {
+        most = V_SEL(V_ABS(x[i]) > most, V_ABS(x[i]), most);
+        nan |= x[i] != x[i];
+    }
+    return V_SEL(nan, V_ALL(NAN), most);
+}
+
+/* null_solve() in the lanes: u̇ = B a + d̄ from f (LD_N) and ρ (LD_M), with L's factors of Ĵ, B in
+ * L->B and BᵀMB factored in L->A (the M of each lane: M[l]) */
+LD_LANE_CODE static void lanes_null_solve(ld_lanes_t *L, const ld_plan_t *P, const double *const *M, const int *ind_u,
+                                          const int *dep_u, const ld_v *f, const ld_v *rho, ld_v *out)
+{
+    const ld_pattern_t *pm = LD_PATTERN(M);
+    const ld_v *B = L->B;
+    ld_v y[SZ(LD_M)], a[SZ(LD_P)];
+    for (int i = 0; i < LD_M; i++) y[P->row[i]] = rho[i] * L->sc[i];      /* factor_solve() */
+    lanes_band_solve(L, P, y, 1, 1);
+    for (int j = 0; j < LD_P; j++) L->d[ind_u[j]] = V_ALL(0.0);
+    for (int k = 0; k < LD_M; k++) L->d[dep_u[P->order[k]]] = y[k];
+    for (int i = 0; i < LD_N; i++) {                               /* f - M d̄ */
+        ld_v v = V_ALL(0.0);
+        for (int e = pm->ptr[i]; e < pm->ptr[i + 1]; e++) v += V_GATHER(M, i * LD_N + pm->col[e]) * L->d[pm->col[e]];
+        L->rest[i] = f[i] - v;
+    }
+    for (int r = 0; r < LD_P; r++) {                               /* a = Bᵀ (f - M d̄), BᵀMB a = it */
+        ld_v v = V_ALL(0.0);
+        for (int i = 0; i < LD_N; i++) {
+            const ld_v b = B[i * LD_P + r];
+            if (v_any(b != 0.0)) v += b * L->rest[i];
+        }
+        a[r] = v;
+    }
+    lanes_lu_solve(L->A, L->apiv, a);
+    for (int i = 0; i < LD_N; i++) {                               /* u̇ = d̄ + B a */
+        ld_v v = L->d[i];
+        for (int c = 0; c < LD_P; c++) v += B[i * LD_P + c] * a[c];
+        out[i] = v;
+    }
+}
+
+/* Samples s .. s + LD_W - 1 of forward_dynamics() in the lanes (accelerations_null() with B made
+ * there, and its refinement where B's growth passes LD_REFINE_ABOVE, lane by lane: a lane that
+ * stops keeps its u̇ while the others go on): LD_OK with q̇ and u̇ written, or not (a lane off the
+ * usual way). */
+LD_LANE_CODE static int lanes_forward(ld_work_t *w, ld_lanes_t *L, int s, const double *t, const double *q,
+                                      const double *u, const double *tau, const int *ind_u, const int *dep_u,
+                                      double *qd, double *ud)
+{
+    ld_plan_t *P = &w->acc.F.plan;
+    const ld_pattern_t *pj = LD_PATTERN(J), *pm = LD_PATTERN(M), *pv = LD_PATTERN(V);
+    const double *M[LD_W], *h[LD_W], *Q[LD_W], *J[LD_W], *bias[LD_W], *V[LD_W], *wk[LD_W], *us[LD_W], *taus[LD_W];
+    for (int l = 0; l < LD_W; l++) {
+        double *Ml = l ? L->M[l - 1] : w->acc.M, *hl = l ? L->h[l - 1] : w->acc.h, *Ql = l ? L->Q[l - 1] : w->acc.Q;
+        double *Jl = l ? L->J[l - 1] : w->acc.J, *bl = l ? L->bias[l - 1] : w->acc.bias;
+        double *Vl = l ? L->V[l - 1] : w->acc.V, *wl = l ? L->wk[l - 1] : w->acc.wk;
+        ld_dynamics(q + (s + l) * LD_N, u + (s + l) * LD_N, t[s + l], w->p, Ml, hl, Ql, Jl, bl, Vl, wl);
+        M[l] = Ml, h[l] = hl, Q[l] = Ql, J[l] = Jl, bias[l] = bl, V[l] = Vl, wk[l] = wl;
+        us[l] = u + (s + l) * LD_N, taus[l] = tau + (s + l) * LD_K;
+    }
+    if (!plan_fits(P, pj, LD_M, ind_u, dep_u)) plan_make(P, pj, LD_M, ind_u, dep_u);
+    ld_v g;
+    ld_vm bad = lanes_eliminate(L, P, pj, J, &g);
+    if (v_any(bad)) return LD_FAILED;
+    memset(L->B, 0, sizeof(L->B));                                 /* spread() */
+    for (int j = 0; j < LD_P; j++) L->B[ind_u[j] * LD_P + j] = V_ALL(1.0);
+    for (int i = 0; i < LD_M; i++)
+        for (int j = 0; j < LD_P; j++) L->B[dep_u[i] * LD_P + j] = L->X[i * (LD_P + 1) + j];
+    const ld_v *B = L->B;
+    for (int i = 0; i < LD_N; i++) {                               /* f = Qτ - h, MB = M B */
+        ld_v v = -V_GATHER(h, i), acc[SZ(LD_P)];
+        for (int j = 0; j < LD_K; j++) v += V_GATHER(Q, i * SZ(LD_K) + j) * V_GATHER(taus, j);
+        L->f[i] = v;
+        for (int c = 0; c < LD_P; c++) acc[c] = V_ALL(0.0);
+        for (int e = pm->ptr[i]; e < pm->ptr[i + 1]; e++) {
+            const ld_v m = V_GATHER(M, i * LD_N + pm->col[e]);
+            const ld_v *b = B + pm->col[e] * LD_P;
+            for (int c = 0; c < LD_P; c++) acc[c] += m * b[c];
+        }
+        for (int c = 0; c < LD_P; c++) L->MB[i * LD_P + c] = acc[c];
+    }
+    for (int r = 0; r < LD_P; r++) {                               /* project(): BᵀMB */
+        ld_v acc[SZ(LD_P)];
+        for (int c = 0; c < LD_P; c++) acc[c] = V_ALL(0.0);
+        for (int i = 0; i < LD_N; i++) {
+            const ld_v b = B[i * LD_P + r];
+            if (!v_any(b != 0.0)) continue;
+            for (int c = 0; c < LD_P; c++) acc[c] += b * L->MB[i * LD_P + c];
+        }
+        for (int c = 0; c < LD_P; c++) L->A[r * LD_P + c] = acc[c];
+    }
+    bad = lanes_lu(L->A, L->apiv);
+    if (v_any(bad)) return LD_FAILED;
+    ld_v rho[SZ(LD_M)], out[LD_N], res[LD_N], du[LD_N];
+    for (int i = 0; i < LD_M; i++) rho[i] = -V_GATHER(bias, i);
+    lanes_null_solve(L, P, M, ind_u, dep_u, L->f, rho, out);
+    ld_vm active = g > LD_REFINE_ABOVE;                            /* the refinement, lane by lane */
+    ld_v last = V_ALL(INFINITY);
+    for (int it = 0; it < LD_REFINE && v_any(active); it++) {
+        for (int i = 0; i < LD_N; i++) {                           /* [f - M u̇; -bias - J u̇] */
+            ld_v v = V_ALL(0.0);
+            for (int e = pm->ptr[i]; e < pm->ptr[i + 1]; e++) v += V_GATHER(M, i * LD_N + pm->col[e]) * out[pm->col[e]];
+            res[i] = L->f[i] - v;
+        }
+        for (int i = 0; i < LD_M; i++) {
+            ld_v v = -V_GATHER(bias, i);
+            for (int e = pj->ptr[i]; e < pj->ptr[i + 1]; e++) v -= V_GATHER(J, i * LD_N + pj->col[e]) * out[pj->col[e]];
+            rho[i] = v;
+        }
+        lanes_null_solve(L, P, M, ind_u, dep_u, res, rho, du);
+        const ld_v size = lanes_max_abs(LD_N, du);
+        active &= size < 0.5 * last;
+        for (int i = 0; i < LD_N; i++) out[i] = V_SEL(active, out[i] + du[i], out[i]);
+        active &= ~(size <= 16 * DBL_EPSILON * g * lanes_max_abs(LD_N, out));
+        last = size;
+    }
+    for (int i = 0; i < LD_N; i++) bad |= V_BAD(out[i]);
+    if (v_any(bad)) return LD_FAILED;
+    for (int l = 0; l < LD_W; l++) {
+        for (int i = 0; i < LD_N; i++) ud[(s + l) * LD_N + i] = out[i][l];
+        mv(pv, V[l], us[l], wk[l], qd + (s + l) * LD_N);           /* q̇ = V u + wk */
+    }
+    return LD_OK;
+}
+
+/* the work arrays of the batched forward dynamics: the chain's, and the lanes' */
+typedef struct {
+    ld_work_t chain;
+    ld_lanes_t lanes;
+} ld_fd_work_t;
+#define LD_FD_LANES(w) (&(w)->lanes)
+#else
+typedef struct {
+    ld_work_t chain;
+} ld_fd_work_t;
+#define LD_FD_LANES(w) NULL
+#endif
+
 /* --- the right-hand side of eq. (20) for full (q, u), over N states (q̇, u̇ each N x LD_N) -------- */
-static int forward_dynamics(ld_work_t *w, int N, const double *t, const double *q, const double *u,
+static int forward_dynamics(ld_work_t *w, void *lanes_work, int N, const double *t, const double *q, const double *u,
                             const double *tau, const int *ind_u, const int *dep_u, double *qd, double *ud, int *bad)
 {
+#ifdef LD_LANES
+    ld_lanes_t *lanes = lanes_work && lanes_available() ? lanes_work : NULL;      /* NULL: one sample at a time */
+#else
+    (void)lanes_work;
+#endif
+#ifdef LD_LANES
+    int wait = 0;                                      /* see LD_LANES_WAIT */
+#endif
     for (int s = 0; s < N; s++) {
+#ifdef LD_LANES
+        if (lanes && !wait && s + LD_W <= N) {
+            if (lanes_forward(w, lanes, s, t, q, u, tau, ind_u, dep_u, qd, ud) == LD_OK) {
+                s += LD_W - 1;
+                continue;
+            }
+            wait = LD_LANES_WAIT;
+        }
+        wait -= wait > 0;
+#endif
         *bad = s;
         if (accelerations(w, q + s * LD_N, u + s * LD_N, t[s], tau + s * LD_K, ind_u, dep_u, NULL, NULL, 0.0,
                           qd + s * LD_N, ud + s * LD_N))
@@ -96,8 +472,8 @@ typedef struct {
 static int forward_block(const void *args, int s0, int n, int *bad)
 {
     const ld_fd_args_t *a = args;
-    WITH_WORK(ld_work_t, w, w->p = a->p,
-              forward_dynamics(w, n, a->t + s0, a->q + s0 * LD_N, a->u + s0 * LD_N, a->tau + s0 * LD_K, a->ind_u,
+    WITH_WORK(ld_fd_work_t, w, w->chain.p = a->p,
+              forward_dynamics(&w->chain, LD_FD_LANES(w), n, a->t + s0, a->q + s0 * LD_N, a->u + s0 * LD_N, a->tau + s0 * LD_K, a->ind_u,
                                a->dep_u, a->qd + s0 * LD_N, a->ud + s0 * LD_N, bad));
 }
 
@@ -159,157 +535,6 @@ static double lu_inverse_norm1(const double *lu, const int *piv)
     return norm1(LD_P, Ainv);
 }
 
-/* --- inverse dynamics LD_W samples at a time, in the lanes of a vector (GCC, AVX2; the sparse path) --
- * The chain after the groups is mostly short dependency chains (the band LU's divisions, the
- * solves' sums): LD_W samples side by side in the lanes of one register run them at once.  The
- * same arithmetic in the same order as the one-sample code, lane by lane, with its branches as
- * selects: the row swaps of each lane's own pivots, and the zero multipliers the one-sample code
- * skips computed (x - 0 y is x for finite y; a zero may change its sign).  The results are those
- * of the one-sample code bit for bit (tests/test_native.py).  A group of samples with any lane
- * off the one-sample code's usual way (a singular or degenerate Ĵ, a growth or a condition past
- * its limit, a non-finite τ, a BᵀQ whose condition needs the LU inverse) is done again one
- * sample at a time, which then reports it as always.  On a processor without AVX2 (asked at
- * run time) every sample goes one at a time. */
-#if LD_SPARSE && LD_M && LD_K == LD_P && defined(LD_THREADS) && defined(__GNUC__) && !defined(__clang__) && \
-    (defined(__x86_64__) || defined(__i386__))
-#define LD_LANES 1
-#define LD_W 4
-#define LD_LANE_CODE __attribute__((target("avx2")))
-/* aligned as a double: the work arrays come from calloc (16 bytes), the loads are unaligned ones */
-typedef double ld_v __attribute__((vector_size(8 * LD_W), aligned(8)));
-typedef long long ld_vm __attribute__((vector_size(8 * LD_W), aligned(8)));
-
-#define V_ALL(x) ((ld_v){0} + (x))
-#define VM_ALL(x) ((ld_vm){0} + (x))
-#define V_ABS(x) ((ld_v)((ld_vm)(x) & VM_ALL(0x7fffffffffffffffLL)))
-#define V_SEL(m, a, b) ((ld_v)(((ld_vm)(a) & (m)) | ((ld_vm)(b) & ~(m))))
-#define V_BAD(x) (~(V_ABS(x) < INFINITY))                      /* NaN or inf */
-#define V_SWAP(m, x, y) do { const ld_v a_ = *(x), b_ = *(y); *(x) = V_SEL(m, b_, a_); *(y) = V_SEL(m, a_, b_); } while (0)
-#define V_GATHER(arrays, at) ((ld_v){(arrays)[0][at], (arrays)[1][at], (arrays)[2][at], (arrays)[3][at]})
-
-LD_LANE_CODE static inline int v_any(ld_vm m)
-{
-    long long any = 0;
-    for (int l = 0; l < LD_W; l++) any |= m[l];
-    return any != 0;
-}
-
-typedef struct {
-    ld_v band[SZ(LD_M * 3 * LD_M)], dinv[SZ(LD_M)], Y[SZ(LD_M * (LD_P + 1))], X[SZ(LD_M * (LD_P + 1))];
-    ld_v B[SZ(LD_N * LD_P)], r[LD_N], A[SZ(LD_P * LD_P)], tau[SZ(LD_P)];
-    ld_vm piv[SZ(LD_M)], apiv[SZ(LD_P)];
-    /* the groups of the other samples (the first one's in the work arrays) */
-    double M[LD_W - 1][LD_N * LD_N], h[LD_W - 1][LD_N], Q[LD_W - 1][SZ(LD_N * LD_K)], J[LD_W - 1][SZ(LD_M * LD_N)];
-} ld_lanes_t;
-
-/* band_fill(), band_lu(), band_solve() and band_unpermute_max() of eliminate() without w for the
- * LD_W J's (pattern pat) in the lanes: X, *growth per lane; the lanes that failed as a mask */
-LD_LANE_CODE static ld_vm lanes_eliminate(ld_lanes_t *L, const ld_plan_t *P, const ld_pattern_t *pat,
-                                          const double *const *J, ld_v *growth)
-{
-    const int rows = LD_M, nind = LD_P, cols = nind + 1, kl = P->kl, w = P->kl + P->ku, st = P->ld - 1;
-    ld_v *restrict band = L->band, *restrict Y = L->Y;
-    ld_vm bad = VM_ALL(0);
-    memset(band, 0, sizeof(ld_v) * rows * P->ld);
-    memset(Y, 0, sizeof(ld_v) * rows * cols);
-    for (int i = 0; i < rows; i++) {
-        ld_v big = V_ALL(0.0);
-        for (int e = pat->ptr[i]; e < pat->ptr[i + 1]; e++) {
-            const ld_v x = V_ABS(V_GATHER(J, i * LD_N + pat->col[e]));
-            big = V_SEL(x > big, x, big);
-        }
-        const ld_v sc = V_SEL(big > 0.0, 1.0 / big, V_ALL(1.0));
-        for (int e = pat->ptr[i]; e < pat->ptr[i + 1]; e++) {
-            const int to = P->to[e];
-            const ld_v x = V_GATHER(J, i * LD_N + pat->col[e]);
-            if (to >= 0) band[to] = sc * x;
-            else Y[-1 - to] = -sc * x;
-        }
-    }
-    ld_v *a = band + kl;
-    for (int k = 0; k < rows; k++) {                               /* band_lu_k() */
-        const int last = k + kl < rows - 1 ? k + kl : rows - 1, end = k + w < rows - 1 ? k + w : rows - 1;
-        ld_vm p = VM_ALL(k);
-        ld_v big = V_ABS(a[k * st + k]);
-        for (int i = k + 1; i <= last; i++) {
-            const ld_v x = V_ABS(a[i * st + k]);
-            const ld_vm m = x > big;
-            big = V_SEL(m, x, big);
-            p = (p & ~m) | (VM_ALL(i) & m);
-        }
-        L->piv[k] = p;
-        bad |= ~(big > 0.0) | V_BAD(big);
-        ld_v *restrict rk = a + k * st;
-        for (int i = k + 1; i <= last; i++) {
-            const ld_vm m = p == i;
-            if (v_any(m))
-                for (int j = k; j <= end; j++) V_SWAP(m, rk + j, a + i * st + j);
-        }
-        const ld_v inv = L->dinv[k] = 1.0 / rk[k];
-        for (int i = k + 1; i <= last; i++) {
-            ld_v *restrict ri = a + i * st;
-            const ld_v l = ri[k] * inv;
-            ri[k] = l;
-            for (int j = k + 1; j <= end; j++) ri[j] -= l * rk[j];
-        }
-    }
-    ld_v lo = V_ALL(INFINITY), hi = V_ALL(0.0);                    /* degenerate() */
-    for (int k = 0; k < rows; k++) {
-        const ld_v v = V_ABS(L->dinv[k]);
-        lo = V_SEL(v < lo, v, lo);
-        hi = V_SEL(v > hi, v, hi);
-    }
-    bad |= ~(lo > 64.0 * DBL_EPSILON * hi);
-    for (int k = 0; k < rows; k++) {                               /* band_solve_n(), nind right-hand sides */
-        const int last = k + kl < rows - 1 ? k + kl : rows - 1;
-        ld_v *restrict bk = Y + k * cols;
-        for (int i = k + 1; i <= last; i++) {
-            const ld_vm m = L->piv[k] == i;
-            if (v_any(m))
-                for (int j = 0; j < nind; j++) V_SWAP(m, bk + j, Y + i * cols + j);
-        }
-        for (int i = k + 1; i <= last; i++) {
-            const ld_v l = a[i * st + k];
-            for (int j = 0; j < nind; j++) Y[i * cols + j] -= l * bk[j];
-        }
-    }
-    for (int i = rows - 1; i >= 0; i--) {
-        const int end = i + w < rows - 1 ? i + w : rows - 1;
-        const ld_v *ri = a + i * st;
-        ld_v *restrict bi = Y + i * cols, acc[SZ(LD_P)];
-        for (int j = 0; j < nind; j++) acc[j] = bi[j];
-        for (int k = i + 1; k <= end; k++)
-            for (int j = 0; j < nind; j++) acc[j] -= ri[k] * Y[k * cols + j];
-        for (int j = 0; j < nind; j++) bi[j] = acc[j] * L->dinv[i];
-    }
-    ld_v most = V_ALL(0.0);                                        /* band_unpermute_max() */
-    ld_vm nan = VM_ALL(0);
-    for (int s = 0; s < rows; s++) {
-        const ld_v *y = Y + s * cols;
-        ld_v *x = L->X + P->order[s] * cols;
-        for (int c = 0; c < cols; c++) {
-            x[c] = y[c];
-            if (c < cols - 1) most = V_SEL(V_ABS(y[c]) > most, V_ABS(y[c]), most);
-            nan |= y[c] != y[c];
-        }
-    }
-    *growth = most;
-    return bad | nan | V_BAD(most);
-}
-
-/* The sign of det Ĵ (factor_sign()) or of det BᵀQ (lu_sign()) per lane, from the pivots and the
- * diagonal of U (diag[k * step]) */
-LD_LANE_CODE static ld_v lanes_sign(double sign, int n, const ld_vm *piv, const ld_v *diag, int step)
-{
-    ld_v out = V_ALL(sign);
-    for (int k = 0; k < n; k++) {
-        out = V_SEL(piv[k] != k, -out, out);
-        out = V_SEL(diag[k * step] < 0.0, -out, out);
-    }
-    return out;
-}
-#endif
-
 /* --- inverse dynamics over N samples: Bᵀ Q τ = Bᵀ (M u̇ + h), eq. (19) ----------------------------- */
 typedef struct {
     double M[LD_N * LD_N], h[LD_N], Q[SZ(LD_N * LD_K)], J[SZ(LD_M * LD_N)];
@@ -317,12 +542,12 @@ typedef struct {
     int piv[SZ(LD_P)];
     ld_factor_t F;
     const double *p;
-#ifdef LD_LANES
+#if defined(LD_LANES) && LD_K == LD_P && LD_P <= 3
     ld_lanes_t lanes;
 #endif
 } ld_id_work_t;
 
-#ifdef LD_LANES
+#if defined(LD_LANES) && LD_K == LD_P && LD_P <= 3
 /* Samples s .. s + LD_W - 1 of inverse_dynamics() (its arguments) in the lanes: LD_OK with their
  * outputs written, or not (then nothing written that the one-sample code does not write again). */
 LD_LANE_CODE static int lanes_inverse(ld_id_work_t *w, ld_lanes_t *L, int s, const double *t, const double *q,
@@ -384,43 +609,11 @@ LD_LANE_CODE static int lanes_inverse(ld_id_work_t *w, ld_lanes_t *L, int s, con
         small[l] = LD_P <= 3 && norm_a[l] > 1e-100 && norm_a[l] < 1e100 ? adjugate_norm1(a) : NAN;
     }
     bad = ~(small > 0.0) | V_BAD(small);                           /* the LU inverse's case: one at a time */
-    for (int k = 0; k < LD_P; k++) {                               /* lu() */
-        ld_vm p = VM_ALL(k);
-        ld_v big = V_ABS(A[k * LD_P + k]);
-        for (int i = k + 1; i < LD_P; i++) {
-            const ld_v x = V_ABS(A[i * LD_P + k]);
-            const ld_vm m = x > big;
-            big = V_SEL(m, x, big);
-            p = (p & ~m) | (VM_ALL(i) & m);
-        }
-        L->apiv[k] = p;
-        bad |= ~(big > 0.0) | V_BAD(big);
-        for (int i = k + 1; i < LD_P; i++) {
-            const ld_vm m = p == i;
-            if (v_any(m))
-                for (int j = 0; j < LD_P; j++) V_SWAP(m, A + k * LD_P + j, A + i * LD_P + j);
-        }
-        const ld_v inv = 1.0 / A[k * LD_P + k];
-        for (int i = k + 1; i < LD_P; i++) {
-            const ld_v l = A[i * LD_P + k] * inv;
-            A[i * LD_P + k] = l;
-            for (int j = k + 1; j < LD_P; j++) A[i * LD_P + j] -= l * A[k * LD_P + j];
-        }
-    }
+    bad |= lanes_lu(A, L->apiv);
     if (v_any(bad)) return LD_FAILED;
     const ld_v sign = sign_j * lanes_sign(1.0, LD_P, L->apiv, A, LD_P + 1);
-    ld_v *b = L->tau;                                              /* lu_solve(), one right-hand side */
-    for (int k = 0; k < LD_P - 1; k++)
-        for (int i = k + 1; i < LD_P; i++) {
-            const ld_vm m = L->apiv[k] == i;
-            if (v_any(m)) V_SWAP(m, b + k, b + i);
-        }
-    for (int i = 1; i < LD_P; i++)
-        for (int k = 0; k < i; k++) b[i] -= A[i * LD_P + k] * b[k];
-    for (int i = LD_P - 1; i >= 0; i--) {
-        for (int k = i + 1; k < LD_P; k++) b[i] -= A[i * LD_P + k] * b[k];
-        b[i] /= A[i * LD_P + i];
-    }
+    ld_v *b = L->tau;
+    lanes_lu_solve(A, L->apiv, b);
     const ld_v c = norm_a * small;
     bad = ~(c < cond_limit);
     for (int j = 0; j < LD_K; j++) bad |= V_BAD(b[j]);
@@ -443,17 +636,23 @@ static int inverse_dynamics(ld_id_work_t *w, int N, const double *t, const doubl
     double *restrict B = w->B, *restrict A = w->A, *restrict r = w->r;
     int *piv = w->piv;
     if (LD_K != LD_P) return LD_FAILED;
-#ifdef LD_LANES
-    __builtin_cpu_init();
-    const int lanes = __builtin_cpu_supports("avx2");
+#if defined(LD_LANES) && LD_K == LD_P && LD_P <= 3
+    const int lanes = lanes_available();
+#endif
+#if defined(LD_LANES) && LD_K == LD_P && LD_P <= 3
+    int wait = 0;                                      /* see LD_LANES_WAIT */
 #endif
     for (int s = 0; s < N; s++) {
-#ifdef LD_LANES
-        if (lanes && s + LD_W <= N && lanes_inverse(w, &w->lanes, s, t, q, u, ud, ind_u, dep_u, growth_limit, cond_limit,
-                                                   tau, cond, growth_out, sign_out) == LD_OK) {
-            s += LD_W - 1;
-            continue;
+#if defined(LD_LANES) && LD_K == LD_P && LD_P <= 3
+        if (lanes && !wait && s + LD_W <= N) {
+            if (lanes_inverse(w, &w->lanes, s, t, q, u, ud, ind_u, dep_u, growth_limit, cond_limit, tau, cond,
+                              growth_out, sign_out) == LD_OK) {
+                s += LD_W - 1;
+                continue;
+            }
+            wait = LD_LANES_WAIT;
         }
+        wait -= wait > 0;
 #endif
         const double *qs = q + s * LD_N, *us = u + s * LD_N, *uds = ud + s * LD_N;
         double growth = 0.0;
@@ -1031,7 +1230,7 @@ int ld_forward_dynamics_1(void *work, const double *p, double t, const double *q
     ld_work_t *w = work;
     int bad;
     w->p = p;
-    return forward_dynamics(w, 1, &t, q, u, tau, ind_u, dep_u, qd, ud, &bad);
+    return forward_dynamics(w, NULL, 1, &t, q, u, tau, ind_u, dep_u, qd, ud, &bad);
 }
 
 /* tau: SZ(LD_K) values; cond: the 1-norm condition of BᵀQ */
