@@ -77,9 +77,9 @@ static int in_blocks(ld_block_fn fn, const void *args, int N, int T, int *bad)
  * The chain after the groups is mostly short dependency chains (the band LU's divisions, the
  * solves' sums): LD_W samples side by side in the lanes of one register run them at once.  The
  * same arithmetic in the same order as the one-sample code, lane by lane, with its branches as
- * selects: the row swaps of each lane's own pivots, and the zero multipliers the one-sample code
- * skips computed (x - 0 y is x for finite y; a zero may change its sign).  The results are those
- * of the one-sample code bit for bit (tests/test_native.py).  A group of samples with any lane
+ * selects: the row swaps of each lane's own pivots, and the terms the one-sample code skips where
+ * a multiplier is zero kept out lane by lane (computed, x - 0 y would turn a -0 into +0, or an
+ * inf into NaN).  The results are those of the one-sample code bit for bit (tests/test_native.py).  A group of samples with any lane
  * off the one-sample code's usual way (a singular or degenerate Ĵ, a growth or a condition past
  * its limit, a non-finite τ, a BᵀQ whose condition needs the LU inverse) is done again one
  * sample at a time, which then reports it as always.  On a processor without AVX2 (asked at
@@ -143,7 +143,8 @@ LD_LANE_CODE static void lanes_band_solve(const ld_lanes_t *L, const ld_plan_t *
         }
         for (int i = k + 1; i <= last; i++) {
             const ld_v l = a[i * st + k];
-            for (int j = 0; j < nrhs; j++) b[i * ldb + j] -= l * bk[j];
+            const ld_vm nz = l != 0.0;
+            for (int j = 0; j < nrhs; j++) b[i * ldb + j] = V_SEL(nz, b[i * ldb + j] - l * bk[j], b[i * ldb + j]);
         }
     }
     for (int i = rows - 1; i >= 0; i--) {
@@ -151,8 +152,10 @@ LD_LANE_CODE static void lanes_band_solve(const ld_lanes_t *L, const ld_plan_t *
         const ld_v *ri = a + i * st;
         ld_v *restrict bi = b + i * ldb, acc[SZ(LD_P + 1)];
         for (int j = 0; j < nrhs; j++) acc[j] = bi[j];
-        for (int k = i + 1; k <= end; k++)
-            for (int j = 0; j < nrhs; j++) acc[j] -= ri[k] * b[k * ldb + j];
+        for (int k = i + 1; k <= end; k++) {
+            const ld_vm nz = ri[k] != 0.0;
+            for (int j = 0; j < nrhs; j++) acc[j] = V_SEL(nz, acc[j] - ri[k] * b[k * ldb + j], acc[j]);
+        }
         for (int j = 0; j < nrhs; j++) bi[j] = acc[j] * L->dinv[i];
     }
 }
@@ -181,8 +184,9 @@ LD_LANE_CODE static ld_vm lanes_lu(ld_v *A, ld_vm *piv)
         const ld_v inv = 1.0 / A[k * LD_P + k];
         for (int i = k + 1; i < LD_P; i++) {
             const ld_v l = A[i * LD_P + k] * inv;
+            const ld_vm nz = l != 0.0;
             A[i * LD_P + k] = l;
-            for (int j = k + 1; j < LD_P; j++) A[i * LD_P + j] -= l * A[k * LD_P + j];
+            for (int j = k + 1; j < LD_P; j++) A[i * LD_P + j] = V_SEL(nz, A[i * LD_P + j] - l * A[k * LD_P + j], A[i * LD_P + j]);
         }
     }
     return bad;
@@ -197,9 +201,9 @@ LD_LANE_CODE static void lanes_lu_solve(const ld_v *A, const ld_vm *piv, ld_v *b
             if (v_any(m)) V_SWAP(m, b + k, b + i);
         }
     for (int i = 1; i < LD_P; i++)
-        for (int k = 0; k < i; k++) b[i] -= A[i * LD_P + k] * b[k];
+        for (int k = 0; k < i; k++) b[i] = V_SEL(A[i * LD_P + k] != 0.0, b[i] - A[i * LD_P + k] * b[k], b[i]);
     for (int i = LD_P - 1; i >= 0; i--) {
-        for (int k = i + 1; k < LD_P; k++) b[i] -= A[i * LD_P + k] * b[k];
+        for (int k = i + 1; k < LD_P; k++) b[i] = V_SEL(A[i * LD_P + k] != 0.0, b[i] - A[i * LD_P + k] * b[k], b[i]);
         b[i] /= A[i * LD_P + i];
     }
 }
@@ -251,8 +255,9 @@ LD_LANE_CODE static ld_vm lanes_eliminate(ld_lanes_t *L, const ld_plan_t *P, con
         for (int i = k + 1; i <= last; i++) {
             ld_v *restrict ri = a + i * st;
             const ld_v l = ri[k] * inv;
+            const ld_vm nz = l != 0.0;
             ri[k] = l;
-            for (int j = k + 1; j <= end; j++) ri[j] -= l * rk[j];
+            for (int j = k + 1; j <= end; j++) ri[j] = V_SEL(nz, ri[j] - l * rk[j], ri[j]);
         }
     }
     ld_v lo = V_ALL(INFINITY), hi = V_ALL(0.0);                    /* degenerate() */
@@ -322,7 +327,7 @@ LD_LANE_CODE static void lanes_null_solve(ld_lanes_t *L, const ld_plan_t *P, con
         ld_v v = V_ALL(0.0);
         for (int i = 0; i < LD_N; i++) {
             const ld_v b = B[i * LD_P + r];
-            if (v_any(b != 0.0)) v += b * L->rest[i];
+            v = V_SEL(b != 0.0, v + b * L->rest[i], v);
         }
         a[r] = v;
     }
@@ -379,8 +384,9 @@ LD_LANE_CODE static int lanes_forward(ld_work_t *w, ld_lanes_t *L, int s, const 
         for (int c = 0; c < LD_P; c++) acc[c] = V_ALL(0.0);
         for (int i = 0; i < LD_N; i++) {
             const ld_v b = B[i * LD_P + r];
-            if (!v_any(b != 0.0)) continue;
-            for (int c = 0; c < LD_P; c++) acc[c] += b * L->MB[i * LD_P + c];
+            const ld_vm nz = b != 0.0;
+            if (!v_any(nz)) continue;
+            for (int c = 0; c < LD_P; c++) acc[c] = V_SEL(nz, acc[c] + b * L->MB[i * LD_P + c], acc[c]);
         }
         for (int c = 0; c < LD_P; c++) L->A[r * LD_P + c] = acc[c];
     }
@@ -587,11 +593,12 @@ LD_LANE_CODE static int lanes_inverse(ld_id_work_t *w, ld_lanes_t *L, int s, con
         for (int c = 0; c < LD_P; c++) acc[c] = V_ALL(0.0);
         for (int i = 0; i < LD_N; i++) {
             const ld_v b = L->B[i * LD_P + r];
-            if (!v_any(b != 0.0)) continue;
-            v += b * L->r[i];
+            const ld_vm nz = b != 0.0;
+            if (!v_any(nz)) continue;
+            v = V_SEL(nz, v + b * L->r[i], v);
             for (int e = pq->ptr[i]; e < pq->ptr[i + 1]; e++) {
                 const int c = pq->col[e];
-                acc[c] += b * V_GATHER(Q, i * SZ(LD_K) + c);
+                acc[c] = V_SEL(nz, acc[c] + b * V_GATHER(Q, i * SZ(LD_K) + c), acc[c]);
             }
         }
         for (int c = 0; c < LD_P; c++) L->A[r * LD_P + c] = acc[c];
