@@ -129,7 +129,7 @@ typedef struct {
 } ld_lanes_t;
 
 /* band_solve_n() in the lanes: nrhs right-hand sides b (rows x nrhs, row stride ldb) */
-LD_LANE_CODE static void lanes_band_solve(const ld_lanes_t *L, const ld_plan_t *P, ld_v *b, int nrhs, int ldb)
+LD_LANE_CODE __attribute__((always_inline)) static inline void lanes_band_solve(const ld_lanes_t *L, const ld_plan_t *P, ld_v *b, int nrhs, int ldb)
 {
     const int rows = LD_M, kl = P->kl, w = P->kl + P->ku, st = P->ld - 1;
     const ld_v *a = L->band + kl;
@@ -505,27 +505,30 @@ static double norm1(int n, const double *A)
 /* ‖A⁻¹‖₁ of BᵀQ (LD_P x LD_P) from its adjugate where LD_P <= 3, else NaN (lu_inverse_norm1()
  * then serves): one division where the inverse from the LU took LD_P² and a solve of its own
  * (2RSS+PPaP ID 0.96x). */
-static double adjugate_norm1(const double *A)
-{
+#define LD_MAX(a, b) ((a) > (b) ? (a) : (b))
+/* the body, for a type T with ABS and MAX (the lanes' too) */
 #if LD_P == 1
-    return 1.0 / fabs(A[0]);
+#define LD_ADJUGATE_NORM1(T, A, ABS, MAX) { return 1.0 / ABS(A[0]); }
 #elif LD_P == 2
-    const double det = A[0] * A[3] - A[1] * A[2], s0 = fabs(A[3]) + fabs(A[2]), s1 = fabs(A[1]) + fabs(A[0]);
-    return (s0 > s1 ? s0 : s1) / fabs(det);
-#elif LD_P == 3
-    const double c00 = A[4] * A[8] - A[5] * A[7], c01 = A[5] * A[6] - A[3] * A[8], c02 = A[3] * A[7] - A[4] * A[6];
-    const double det = A[0] * c00 + A[1] * c01 + A[2] * c02;
-    /* column j of adj A is row j of the cofactors */
-    const double s0 = fabs(c00) + fabs(c01) + fabs(c02);
-    const double s1 = fabs(A[2] * A[7] - A[1] * A[8]) + fabs(A[0] * A[8] - A[2] * A[6]) + fabs(A[1] * A[6] - A[0] * A[7]);
-    const double s2 = fabs(A[1] * A[5] - A[2] * A[4]) + fabs(A[2] * A[3] - A[0] * A[5]) + fabs(A[0] * A[4] - A[1] * A[3]);
-    const double big = s0 > s1 ? s0 : s1;
-    return (big > s2 ? big : s2) / fabs(det);
-#else
-    (void)A;
-    return NAN;
-#endif
+#define LD_ADJUGATE_NORM1(T, A, ABS, MAX) {                                                                  \
+    const T det = A[0] * A[3] - A[1] * A[2], s0 = ABS(A[3]) + ABS(A[2]), s1 = ABS(A[1]) + ABS(A[0]);         \
+    return MAX(s0, s1) / ABS(det);                                                                           \
 }
+#elif LD_P == 3
+/* column j of adj A is row j of the cofactors */
+#define LD_ADJUGATE_NORM1(T, A, ABS, MAX) {                                                                  \
+    const T c00 = A[4] * A[8] - A[5] * A[7], c01 = A[5] * A[6] - A[3] * A[8], c02 = A[3] * A[7] - A[4] * A[6]; \
+    const T det = A[0] * c00 + A[1] * c01 + A[2] * c02;                                                      \
+    const T s0 = ABS(c00) + ABS(c01) + ABS(c02);                                                             \
+    const T s1 = ABS(A[2] * A[7] - A[1] * A[8]) + ABS(A[0] * A[8] - A[2] * A[6]) + ABS(A[1] * A[6] - A[0] * A[7]); \
+    const T s2 = ABS(A[1] * A[5] - A[2] * A[4]) + ABS(A[2] * A[3] - A[0] * A[5]) + ABS(A[0] * A[4] - A[1] * A[3]); \
+    const T big = MAX(s0, s1);                                                                               \
+    return MAX(big, s2) / ABS(det);                                                                          \
+}
+#else
+#define LD_ADJUGATE_NORM1(T, A, ABS, MAX) { (void)A; return NAN; }
+#endif
+static double adjugate_norm1(const double *A) LD_ADJUGATE_NORM1(double, A, fabs, LD_MAX)
 
 /* ‖A⁻¹‖₁ from the LU factors lu, piv of A (LD_P x LD_P), its inverse column by column: where
  * adjugate_norm1() does not serve (p > 3, a scale out of its range, det A rounded to 0).  Out of
@@ -554,6 +557,9 @@ typedef struct {
 } ld_id_work_t;
 
 #if defined(LD_LANES) && LD_K == LD_P && LD_P <= 3
+#define V_MAX(a, b) V_SEL((a) > (b), a, b)
+LD_LANE_CODE static inline ld_v lanes_adjugate_norm1(const ld_v *A) LD_ADJUGATE_NORM1(ld_v, A, V_ABS, V_MAX)
+
 /* Samples s .. s + LD_W - 1 of inverse_dynamics() (its arguments) in the lanes: LD_OK with their
  * outputs written, or not (then nothing written that the one-sample code does not write again). */
 LD_LANE_CODE static int lanes_inverse(ld_id_work_t *w, ld_lanes_t *L, int s, const double *t, const double *q,
@@ -604,17 +610,13 @@ LD_LANE_CODE static int lanes_inverse(ld_id_work_t *w, ld_lanes_t *L, int s, con
         for (int c = 0; c < LD_P; c++) L->A[r * LD_P + c] = acc[c];
         L->tau[r] = v;
     }
-    ld_v *A = L->A, norm_a = V_ALL(0.0), small;                   /* norm1() */
+    ld_v *A = L->A, norm_a = V_ALL(0.0), small;                    /* norm1() */
     for (int j = 0; j < LD_P; j++) {
         ld_v c = V_ALL(0.0);
         for (int i = 0; i < LD_P; i++) c += V_ABS(A[i * LD_P + j]);
         norm_a = V_SEL(c > norm_a, c, norm_a);
     }
-    for (int l = 0; l < LD_W; l++) {                               /* adjugate_norm1(), lane by lane */
-        double a[SZ(LD_P * LD_P)];
-        for (int i = 0; i < LD_P * LD_P; i++) a[i] = A[i][l];
-        small[l] = LD_P <= 3 && norm_a[l] > 1e-100 && norm_a[l] < 1e100 ? adjugate_norm1(a) : NAN;
-    }
+    small = V_SEL((norm_a > 1e-100) & (norm_a < 1e100), lanes_adjugate_norm1(A), V_ALL(NAN));
     bad = ~(small > 0.0) | V_BAD(small);                           /* the LU inverse's case: one at a time */
     bad |= lanes_lu(A, L->apiv);
     if (v_any(bad)) return LD_FAILED;
