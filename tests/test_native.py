@@ -137,6 +137,65 @@ def test_forward_dynamics_in_lanes_is_the_one_sample_code_bit_for_bit(rss):
     assert lib.forward_dynamics(t, kin.q, U, tau, ind, dep, threads=1)[::3] == ("singular", 201)
 
 
+def _avx2() -> bool:
+    try:
+        return " avx2 " in open("/proc/cpuinfo").read().replace("\n", " ")
+    except OSError:
+        return False
+
+
+def _lanes_agree(lib, call, args):
+    """A batch against one-sample calls, on one thread and two: the same code and first failing
+    sample; and the batch of the samples that pass alone, whose outputs must match to the byte."""
+    N = len(args[0])
+    single = [call(*(a[i:i + 1] for a in args)) for i in range(N)]
+    first = next((i for i, r in enumerate(single) if r[0] != "ok"), N)
+    ok = [i for i, r in enumerate(single) if r[0] == "ok"]
+    for threads in (1, 2):
+        got = call(*args, threads=threads)
+        assert (got[0], got[3]) == ((single[first][0], first) if first < N else ("ok", -1))
+        if not ok:
+            continue
+        got = call(*(a[ok] for a in args), threads=threads)
+        assert got[0] == "ok"
+        for k in (1, 2, 4, 5) if len(got) > 4 else (1, 2):
+            assert got[k].tobytes() == np.concatenate([single[i][k] for i in ok]).tobytes()
+    return len(ok)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_lanes_on_far_states_exact_zeros_and_other_partitions(seed):
+    """The lanes against the one-sample code where their paths part: states far from the
+    reference, exact zeros of either sign (a term the one-sample code skips at a zero multiplier
+    changes a zero's sign if computed), partitions chosen at random (some singular somewhere),
+    limits that stop the batch inside a group."""
+    rng = np.random.default_rng(seed)
+    for mech in (ld.examples.rss_ppap(), ld.examples.n_four_bar(6)):
+        model = cached_model(mech)[0]
+        lib = native(model)
+        if _avx2() and model.n >= 7:
+            assert lib.lib.ld_lanes() == 4            # the lanes are built and run here
+        N = 21
+        q = np.array([ld.assemble(model, ld.assemble(model) + 0.3 * rng.normal(size=model.n),
+                                  fixed=[model.coordinate_names[i] for i in choose_independent(model, ld.assemble(model))])
+                      for _ in range(N)])
+        q[[1, 6, 11]] = 0.0                           # sines of 0: exact zeros in J, M, B (in some lanes only)
+        q[9, ::2] = 0.0
+        q[13:] = q[13] * np.logspace(-1, -8, 8)[:, None]   # towards the flat position: growth, degenerate Ĵ
+        u, ud = rng.normal(size=(N, model.n)), rng.normal(size=(N, model.n))
+        u[:5], ud[2:6] = 0.0, -0.0                    # exact zeros, both signs
+        tau = rng.normal(size=(N, model.k))
+        t = np.zeros(N)
+        best = choose_independent(model, q[0])
+        for ind in (best, sorted(rng.choice(model.n, model.n - model.m, replace=False))):
+            dep = complement(model.n, ind)
+            passed = _lanes_agree(lib, lambda *a, **k: lib.forward_dynamics(*a, ind, dep, **k), (t, q, u, tau))
+            assert passed >= 8 or ind is not best
+            if model.k == model.n - model.m:
+                for limit in (1e6, 10.0):
+                    _lanes_agree(lib, lambda *a, **k: lib.inverse_dynamics(*a, ind, dep, limit, **k), (t, q, u, ud))
+
+
 def test_inverse_kinematics_and_dynamics_match_numpy(rss, monkeypatch):
     mech, model = rss
     traj = ld.Trajectory.from_spec(mech.trajectories["reference"], mech.t)

@@ -21,7 +21,8 @@ from ..errors import ModelError
 COND_LIMIT = 1e6          # the limit of loopdyn.inverse_dynamics' default cond_limit/growth_limit
 # the runtime's external entry points, renamed under the prefix (two models in one program)
 _RUNTIME_SYMBOLS = ("ld_forward_dynamics", "ld_inverse_dynamics", "ld_inverse_kinematics", "ld_simulate", "ld_sizes",
-                    "ld_work_size", "ld_forward_dynamics_1", "ld_inverse_dynamics_1", "ld_residual")
+                    "ld_work_size", "ld_forward_dynamics_1", "ld_inverse_dynamics_1", "ld_residual",
+                    "ld_lanes")
 _CODES = (("OK", 0, "success"), ("FAILED", 1, "not defined for this model or these arguments (inverse dynamics "
                                  "with K != P, max_iter < 1)"),
           ("CONDITION", 2, "B^T Q (inputs against independent motions) or the partition conditioned beyond "

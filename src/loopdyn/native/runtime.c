@@ -1217,6 +1217,17 @@ double ld_residual(const double *p, int N, const double *t, const double *q)
     return most;
 }
 
+/* the samples the batched drivers take at a time here (LD_W where the lanes are built and the
+ * processor has AVX2, else 1): for the tests, which hold the lanes to the one-sample code */
+int ld_lanes(void)
+{
+#ifdef LD_LANES
+    return lanes_available() ? LD_W : 1;
+#else
+    return 1;
+#endif
+}
+
 int ld_sizes(int *out)
 {
     out[0] = LD_N; out[1] = LD_M; out[2] = LD_MH; out[3] = LD_K;
