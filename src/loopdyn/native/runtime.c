@@ -111,6 +111,13 @@ LD_LANE_CODE static inline int v_any(ld_vm m)
     return any != 0;
 }
 
+/* out[e] = the LD_W samples' entries of nonzero e of an LD_N-column matrix (pattern pat, arrays A) */
+LD_LANE_CODE static void lanes_gather(ld_v *out, const ld_pattern_t *pat, const double *const *A)
+{
+    for (int i = 0; i < LD_N; i++)
+        for (int e = pat->ptr[i]; e < pat->ptr[i + 1]; e++) out[e] = V_GATHER(A, i * LD_N + pat->col[e]);
+}
+
 /* whether this processor has AVX2 (GCC's record of it, filled once) */
 static int lanes_available(void)
 {
@@ -122,6 +129,7 @@ typedef struct {
     ld_v band[SZ(LD_M * 3 * LD_M)], dinv[SZ(LD_M)], Y[SZ(LD_M * (LD_P + 1))], X[SZ(LD_M * (LD_P + 1))];
     ld_v sc[SZ(LD_M)], B[SZ(LD_N * LD_P)], r[LD_N], A[SZ(LD_P * LD_P)], tau[SZ(LD_P)], MB[SZ(LD_N * LD_P)];
     ld_v f[LD_N], d[LD_N], rest[LD_N];
+    ld_v Jv[SZ(LD_NNZ)], Mv[LD_N * LD_N];      /* J's and M's nonzeros in lanes, gathered once (pattern order) */
     ld_vm piv[SZ(LD_M)], apiv[SZ(LD_P)];
     /* the groups of the other samples (the first one's in the work arrays) */
     double M[LD_W - 1][LD_N * LD_N], h[LD_W - 1][LD_N], Q[LD_W - 1][SZ(LD_N * LD_K)], J[LD_W - 1][SZ(LD_M * LD_N)];
@@ -221,13 +229,13 @@ LD_LANE_CODE static ld_vm lanes_eliminate(ld_lanes_t *L, const ld_plan_t *P, con
     for (int i = 0; i < rows; i++) {
         ld_v big = V_ALL(0.0);
         for (int e = pat->ptr[i]; e < pat->ptr[i + 1]; e++) {
-            const ld_v x = V_ABS(V_GATHER(J, i * LD_N + pat->col[e]));
+            const ld_v x = V_ABS(L->Jv[e] = V_GATHER(J, i * LD_N + pat->col[e]));
             big = V_SEL(x > big, x, big);
         }
         const ld_v sc = L->sc[i] = V_SEL(big > 0.0, 1.0 / big, V_ALL(1.0));
         for (int e = pat->ptr[i]; e < pat->ptr[i + 1]; e++) {
             const int to = P->to[e];
-            const ld_v x = V_GATHER(J, i * LD_N + pat->col[e]);
+            const ld_v x = L->Jv[e];
             if (to >= 0) band[to] = sc * x;
             else Y[-1 - to] = -sc * x;
         }
@@ -308,8 +316,8 @@ LD_LANE_CODE static ld_v lanes_max_abs(int n, const ld_v *x)
 
 /* null_solve() in the lanes: u̇ = B a + d̄ from f (LD_N) and ρ (LD_M), with L's factors of Ĵ, B in
  * L->B and BᵀMB factored in L->A (the M of each lane: M[l]) */
-LD_LANE_CODE static void lanes_null_solve(ld_lanes_t *L, const ld_plan_t *P, const double *const *M, const int *ind_u,
-                                          const int *dep_u, const ld_v *f, const ld_v *rho, ld_v *out)
+LD_LANE_CODE static void lanes_null_solve(ld_lanes_t *L, const ld_plan_t *P, const int *ind_u, const int *dep_u,
+                                          const ld_v *f, const ld_v *rho, ld_v *out)
 {
     const ld_pattern_t *pm = LD_PATTERN(M);
     const ld_v *B = L->B;
@@ -320,7 +328,7 @@ LD_LANE_CODE static void lanes_null_solve(ld_lanes_t *L, const ld_plan_t *P, con
     for (int k = 0; k < LD_M; k++) L->d[dep_u[P->order[k]]] = y[k];
     for (int i = 0; i < LD_N; i++) {                               /* f - M d̄ */
         ld_v v = V_ALL(0.0);
-        for (int e = pm->ptr[i]; e < pm->ptr[i + 1]; e++) v += V_GATHER(M, i * LD_N + pm->col[e]) * L->d[pm->col[e]];
+        for (int e = pm->ptr[i]; e < pm->ptr[i + 1]; e++) v += L->Mv[e] * L->d[pm->col[e]];
         L->rest[i] = f[i] - v;
     }
     for (int r = 0; r < LD_P; r++) {                               /* a = Bᵀ (f - M d̄), BᵀMB a = it */
@@ -367,13 +375,16 @@ LD_LANE_CODE static int lanes_forward(ld_work_t *w, ld_lanes_t *L, int s, const 
     for (int i = 0; i < LD_M; i++)
         for (int j = 0; j < LD_P; j++) L->B[dep_u[i] * LD_P + j] = L->X[i * (LD_P + 1) + j];
     const ld_v *B = L->B;
+    ld_v tv[SZ(LD_K)];
+    for (int j = 0; j < LD_K; j++) tv[j] = V_GATHER(taus, j);
+    lanes_gather(L->Mv, pm, M);
     for (int i = 0; i < LD_N; i++) {                               /* f = Qτ - h, MB = M B */
         ld_v v = -V_GATHER(h, i), acc[SZ(LD_P)];
-        for (int j = 0; j < LD_K; j++) v += V_GATHER(Q, i * SZ(LD_K) + j) * V_GATHER(taus, j);
+        for (int j = 0; j < LD_K; j++) v += V_GATHER(Q, i * SZ(LD_K) + j) * tv[j];
         L->f[i] = v;
         for (int c = 0; c < LD_P; c++) acc[c] = V_ALL(0.0);
         for (int e = pm->ptr[i]; e < pm->ptr[i + 1]; e++) {
-            const ld_v m = V_GATHER(M, i * LD_N + pm->col[e]);
+            const ld_v m = L->Mv[e];
             const ld_v *b = B + pm->col[e] * LD_P;
             for (int c = 0; c < LD_P; c++) acc[c] += m * b[c];
         }
@@ -394,21 +405,21 @@ LD_LANE_CODE static int lanes_forward(ld_work_t *w, ld_lanes_t *L, int s, const 
     if (v_any(bad)) return LD_FAILED;
     ld_v rho[SZ(LD_M)], out[LD_N], res[LD_N], du[LD_N];
     for (int i = 0; i < LD_M; i++) rho[i] = -V_GATHER(bias, i);
-    lanes_null_solve(L, P, M, ind_u, dep_u, L->f, rho, out);
+    lanes_null_solve(L, P, ind_u, dep_u, L->f, rho, out);
     ld_vm active = g > LD_REFINE_ABOVE;                            /* the refinement, lane by lane */
     ld_v last = V_ALL(INFINITY);
     for (int it = 0; it < LD_REFINE && v_any(active); it++) {
         for (int i = 0; i < LD_N; i++) {                           /* [f - M u̇; -bias - J u̇] */
             ld_v v = V_ALL(0.0);
-            for (int e = pm->ptr[i]; e < pm->ptr[i + 1]; e++) v += V_GATHER(M, i * LD_N + pm->col[e]) * out[pm->col[e]];
+            for (int e = pm->ptr[i]; e < pm->ptr[i + 1]; e++) v += L->Mv[e] * out[pm->col[e]];
             res[i] = L->f[i] - v;
         }
         for (int i = 0; i < LD_M; i++) {
             ld_v v = -V_GATHER(bias, i);
-            for (int e = pj->ptr[i]; e < pj->ptr[i + 1]; e++) v -= V_GATHER(J, i * LD_N + pj->col[e]) * out[pj->col[e]];
+            for (int e = pj->ptr[i]; e < pj->ptr[i + 1]; e++) v -= L->Jv[e] * out[pj->col[e]];
             rho[i] = v;
         }
-        lanes_null_solve(L, P, M, ind_u, dep_u, res, rho, du);
+        lanes_null_solve(L, P, ind_u, dep_u, res, rho, du);
         const ld_v size = lanes_max_abs(LD_N, du);
         active &= size < 0.5 * last;
         for (int i = 0; i < LD_N; i++) out[i] = V_SEL(active, out[i] + du[i], out[i]);
@@ -586,12 +597,11 @@ LD_LANE_CODE static int lanes_inverse(ld_id_work_t *w, ld_lanes_t *L, int s, con
     for (int j = 0; j < LD_P; j++) L->B[ind_u[j] * LD_P + j] = V_ALL(1.0);
     for (int i = 0; i < LD_M; i++)
         for (int j = 0; j < LD_P; j++) L->B[dep_u[i] * LD_P + j] = L->X[i * (LD_P + 1) + j];
+    ld_v udv[LD_N];
+    for (int c = 0; c < LD_N; c++) udv[c] = V_GATHER(uds, c);
     for (int i = 0; i < LD_N; i++) {                               /* mv(): r = h + M u̇ */
         ld_v v = V_GATHER(h, i);
-        for (int e = pm->ptr[i]; e < pm->ptr[i + 1]; e++) {
-            const int c = pm->col[e];
-            v += V_GATHER(M, i * LD_N + c) * V_GATHER(uds, c);
-        }
+        for (int e = pm->ptr[i]; e < pm->ptr[i + 1]; e++) v += V_GATHER(M, i * LD_N + pm->col[e]) * udv[pm->col[e]];
         L->r[i] = v;
     }
     for (int r = 0; r < LD_P; r++) {                               /* project_rows(): BᵀQ and Bᵀr */
