@@ -293,7 +293,7 @@ LD_LANE_CODE static ld_vm lanes_eliminate(ld_lanes_t *L, const ld_plan_t *P, con
 
 /* The sign of det Ĵ (factor_sign()) or of det BᵀQ (lu_sign()) per lane, from the pivots and the
  * diagonal of U (diag[k * step]) */
-LD_LANE_CODE static ld_v lanes_sign(double sign, int n, const ld_vm *piv, const ld_v *diag, int step)
+LD_LANE_CODE LD_MAYBE_UNUSED static ld_v lanes_sign(double sign, int n, const ld_vm *piv, const ld_v *diag, int step)
 {
     ld_v out = V_ALL(sign);
     for (int k = 0; k < n; k++) {
