@@ -87,6 +87,7 @@ static int in_blocks(ld_block_fn fn, const void *args, int N, int T, int *bad)
 #if LD_SPARSE && LD_M && defined(LD_THREADS) && defined(__GNUC__) && !defined(__clang__) && \
     (defined(__x86_64__) || defined(__i386__))
 #define LD_LANES 1
+#define LD_ID_LANES (LD_K == LD_P && LD_P <= 3)  /* the ID's too (beyond p = 3 its condition takes the LU inverse) */
 #define LD_W 4
 /* samples one at a time after a group the lanes gave back (the batched RHS along a motion whose
  * partition grows past LD_REFINE_ABOVE everywhere would otherwise try every group twice) */
@@ -103,6 +104,16 @@ typedef long long ld_vm __attribute__((vector_size(8 * LD_W), aligned(8)));
 #define V_BAD(x) (~(V_ABS(x) < INFINITY))                      /* NaN or inf */
 #define V_SWAP(m, x, y) do { const ld_v a_ = *(x), b_ = *(y); *(x) = V_SEL(m, b_, a_); *(y) = V_SEL(m, a_, b_); } while (0)
 #define V_GATHER(arrays, at) ((ld_v){(arrays)[0][at], (arrays)[1][at], (arrays)[2][at], (arrays)[3][at]})
+#define V_MAX(a, b) V_SEL((a) > (b), a, b)             /* a > b ? a : b lane by lane (b where a is NaN) */
+#define V_MIN(a, b) V_SEL((a) < (b), a, b)
+/* In a driver's loop over samples s (of N): samples s .. s + LD_W - 1 by the lane code `call` where
+ * `on`, else (and for the LD_LANES_WAIT samples after a group the lanes gave back) one at a time */
+#define LD_TRY_LANES(on, call)                                                                     \
+    if ((on) && !wait && s + LD_W <= N) {                                                          \
+        if ((call) == LD_OK) { s += LD_W - 1; continue; }                                          \
+        wait = LD_LANES_WAIT;                                                                      \
+    }                                                                                              \
+    wait -= wait > 0
 
 LD_LANE_CODE static inline int v_any(ld_vm m)
 {
@@ -216,6 +227,27 @@ LD_LANE_CODE static void lanes_lu_solve(const ld_v *A, const ld_vm *piv, ld_v *b
     }
 }
 
+/* max_abs() per lane: NaN where a lane holds one */
+LD_LANE_CODE static ld_v lanes_max_abs(int n, const ld_v *x)
+{
+    ld_v most = V_ALL(0.0);
+    ld_vm nan = VM_ALL(0);
+    for (int i = 0; i < n; i++) {
+        most = V_MAX(V_ABS(x[i]), most);
+        nan |= x[i] != x[i];
+    }
+    return V_SEL(nan, V_ALL(NAN), most);
+}
+
+/* spread() in the lanes: B (LD_N x LD_P) of eq. (12) from lanes_eliminate()'s X */
+LD_LANE_CODE __attribute__((always_inline)) static inline void lanes_spread(ld_lanes_t *L, const int *ind_u, const int *dep_u)
+{
+    memset(L->B, 0, sizeof(L->B));
+    for (int j = 0; j < LD_P; j++) L->B[ind_u[j] * LD_P + j] = V_ALL(1.0);
+    for (int i = 0; i < LD_M; i++)
+        for (int j = 0; j < LD_P; j++) L->B[dep_u[i] * LD_P + j] = L->X[i * (LD_P + 1) + j];
+}
+
 /* band_fill(), band_lu(), band_solve() and band_unpermute_max() of eliminate() without w for the
  * LD_W J's (pattern pat) in the lanes: X, *growth per lane; the lanes that failed as a mask */
 LD_LANE_CODE static ld_vm lanes_eliminate(ld_lanes_t *L, const ld_plan_t *P, const ld_pattern_t *pat,
@@ -229,8 +261,7 @@ LD_LANE_CODE static ld_vm lanes_eliminate(ld_lanes_t *L, const ld_plan_t *P, con
     for (int i = 0; i < rows; i++) {
         ld_v big = V_ALL(0.0);
         for (int e = pat->ptr[i]; e < pat->ptr[i + 1]; e++) {
-            const ld_v x = V_ABS(L->Jv[e] = V_GATHER(J, i * LD_N + pat->col[e]));
-            big = V_SEL(x > big, x, big);
+            big = V_MAX(V_ABS(L->Jv[e] = V_GATHER(J, i * LD_N + pat->col[e])), big);
         }
         const ld_v sc = L->sc[i] = V_SEL(big > 0.0, 1.0 / big, V_ALL(1.0));
         for (int e = pat->ptr[i]; e < pat->ptr[i + 1]; e++) {
@@ -271,19 +302,19 @@ LD_LANE_CODE static ld_vm lanes_eliminate(ld_lanes_t *L, const ld_plan_t *P, con
     ld_v lo = V_ALL(INFINITY), hi = V_ALL(0.0);                    /* degenerate() */
     for (int k = 0; k < rows; k++) {
         const ld_v v = V_ABS(L->dinv[k]);
-        lo = V_SEL(v < lo, v, lo);
-        hi = V_SEL(v > hi, v, hi);
+        lo = V_MIN(v, lo);
+        hi = V_MAX(v, hi);
     }
     bad |= ~(lo > 64.0 * DBL_EPSILON * hi);
     lanes_band_solve(L, P, Y, nind, cols);
-    ld_v most = V_ALL(0.0);                                        /* band_unpermute_max() */
+    ld_v most = V_ALL(0.0);                                        /* band_unpermute_max(), in one pass */
     ld_vm nan = VM_ALL(0);
     for (int s = 0; s < rows; s++) {
         const ld_v *y = Y + s * cols;
         ld_v *x = L->X + P->order[s] * cols;
-        for (int c = 0; c < cols; c++) {
+        for (int c = 0; c < cols; c++) {           /* the last column is zero (no w): the max is the growth */
             x[c] = y[c];
-            if (c < cols - 1) most = V_SEL(V_ABS(y[c]) > most, V_ABS(y[c]), most);
+            most = V_MAX(V_ABS(y[c]), most);
             nan |= y[c] != y[c];
         }
     }
@@ -301,17 +332,6 @@ LD_LANE_CODE LD_MAYBE_UNUSED static ld_v lanes_sign(double sign, int n, const ld
         out = V_SEL(diag[k * step] < 0.0, -out, out);
     }
     return out;
-}
-/* max_abs() per lane: NaN where a lane holds one */
-LD_LANE_CODE static ld_v lanes_max_abs(int n, const ld_v *x)
-{
-    ld_v most = V_ALL(0.0);
-    ld_vm nan = VM_ALL(0);
-    for (int i = 0; i < n; i++) {
-        most = V_SEL(V_ABS(x[i]) > most, V_ABS(x[i]), most);
-        nan |= x[i] != x[i];
-    }
-    return V_SEL(nan, V_ALL(NAN), most);
 }
 
 /* null_solve() in the lanes: u̇ = B a + d̄ from f (LD_N) and ρ (LD_M), with L's factors of Ĵ, B in
@@ -370,10 +390,7 @@ LD_LANE_CODE static int lanes_forward(ld_work_t *w, ld_lanes_t *L, int s, const 
     ld_v g;
     ld_vm bad = lanes_eliminate(L, P, pj, J, &g);
     if (v_any(bad)) return LD_FAILED;
-    memset(L->B, 0, sizeof(L->B));                                 /* spread() */
-    for (int j = 0; j < LD_P; j++) L->B[ind_u[j] * LD_P + j] = V_ALL(1.0);
-    for (int i = 0; i < LD_M; i++)
-        for (int j = 0; j < LD_P; j++) L->B[dep_u[i] * LD_P + j] = L->X[i * (LD_P + 1) + j];
+    lanes_spread(L, ind_u, dep_u);
     const ld_v *B = L->B;
     ld_v tv[SZ(LD_K)];
     for (int j = 0; j < LD_K; j++) tv[j] = V_GATHER(taus, j);
@@ -454,22 +471,13 @@ static int forward_dynamics(ld_work_t *w, void *lanes_work, int N, const double 
 {
 #ifdef LD_LANES
     ld_lanes_t *lanes = lanes_work && lanes_available() ? lanes_work : NULL;      /* NULL: one sample at a time */
+    int wait = 0;
 #else
     (void)lanes_work;
 #endif
-#ifdef LD_LANES
-    int wait = 0;                                      /* see LD_LANES_WAIT */
-#endif
     for (int s = 0; s < N; s++) {
 #ifdef LD_LANES
-        if (lanes && !wait && s + LD_W <= N) {
-            if (lanes_forward(w, lanes, s, t, q, u, tau, ind_u, dep_u, qd, ud) == LD_OK) {
-                s += LD_W - 1;
-                continue;
-            }
-            wait = LD_LANES_WAIT;
-        }
-        wait -= wait > 0;
+        LD_TRY_LANES(lanes, lanes_forward(w, lanes, s, t, q, u, tau, ind_u, dep_u, qd, ud));
 #endif
         *bad = s;
         if (accelerations(w, q + s * LD_N, u + s * LD_N, t[s], tau + s * LD_K, ind_u, dep_u, NULL, NULL, 0.0,
@@ -562,13 +570,12 @@ typedef struct {
     int piv[SZ(LD_P)];
     ld_factor_t F;
     const double *p;
-#if defined(LD_LANES) && LD_K == LD_P && LD_P <= 3
+#if LD_ID_LANES
     ld_lanes_t lanes;
 #endif
 } ld_id_work_t;
 
-#if defined(LD_LANES) && LD_K == LD_P && LD_P <= 3
-#define V_MAX(a, b) V_SEL((a) > (b), a, b)
+#if LD_ID_LANES
 LD_LANE_CODE static inline ld_v lanes_adjugate_norm1(const ld_v *A) LD_ADJUGATE_NORM1(ld_v, A, V_ABS, V_MAX)
 
 /* Samples s .. s + LD_W - 1 of inverse_dynamics() (its arguments) in the lanes: LD_OK with their
@@ -593,10 +600,7 @@ LD_LANE_CODE static int lanes_inverse(ld_id_work_t *w, ld_lanes_t *L, int s, con
     bad |= ~(growth < growth_limit);
     if (v_any(bad)) return LD_FAILED;
     const ld_v sign_j = lanes_sign(P->sign, LD_M, L->piv, L->band + P->kl, P->ld);
-    memset(L->B, 0, sizeof(L->B));                                 /* spread() */
-    for (int j = 0; j < LD_P; j++) L->B[ind_u[j] * LD_P + j] = V_ALL(1.0);
-    for (int i = 0; i < LD_M; i++)
-        for (int j = 0; j < LD_P; j++) L->B[dep_u[i] * LD_P + j] = L->X[i * (LD_P + 1) + j];
+    lanes_spread(L, ind_u, dep_u);
     ld_v udv[LD_N];
     for (int c = 0; c < LD_N; c++) udv[c] = V_GATHER(uds, c);
     for (int i = 0; i < LD_N; i++) {                               /* mv(): r = h + M u̇ */
@@ -624,7 +628,7 @@ LD_LANE_CODE static int lanes_inverse(ld_id_work_t *w, ld_lanes_t *L, int s, con
     for (int j = 0; j < LD_P; j++) {
         ld_v c = V_ALL(0.0);
         for (int i = 0; i < LD_P; i++) c += V_ABS(A[i * LD_P + j]);
-        norm_a = V_SEL(c > norm_a, c, norm_a);
+        norm_a = V_MAX(c, norm_a);
     }
     small = V_SEL((norm_a > 1e-100) & (norm_a < 1e100), lanes_adjugate_norm1(A), V_ALL(NAN));
     bad = ~(small > 0.0) | V_BAD(small);                           /* the LU inverse's case: one at a time */
@@ -655,23 +659,14 @@ static int inverse_dynamics(ld_id_work_t *w, int N, const double *t, const doubl
     double *restrict B = w->B, *restrict A = w->A, *restrict r = w->r;
     int *piv = w->piv;
     if (LD_K != LD_P) return LD_FAILED;
-#if defined(LD_LANES) && LD_K == LD_P && LD_P <= 3
+#if LD_ID_LANES
     const int lanes = lanes_available();
-#endif
-#if defined(LD_LANES) && LD_K == LD_P && LD_P <= 3
-    int wait = 0;                                      /* see LD_LANES_WAIT */
+    int wait = 0;
 #endif
     for (int s = 0; s < N; s++) {
-#if defined(LD_LANES) && LD_K == LD_P && LD_P <= 3
-        if (lanes && !wait && s + LD_W <= N) {
-            if (lanes_inverse(w, &w->lanes, s, t, q, u, ud, ind_u, dep_u, growth_limit, cond_limit, tau, cond,
-                              growth_out, sign_out) == LD_OK) {
-                s += LD_W - 1;
-                continue;
-            }
-            wait = LD_LANES_WAIT;
-        }
-        wait -= wait > 0;
+#if LD_ID_LANES
+        LD_TRY_LANES(lanes, lanes_inverse(w, &w->lanes, s, t, q, u, ud, ind_u, dep_u, growth_limit, cond_limit, tau,
+                                          cond, growth_out, sign_out));
 #endif
         const double *qs = q + s * LD_N, *us = u + s * LD_N, *uds = ud + s * LD_N;
         double growth = 0.0;
