@@ -397,7 +397,8 @@ def _both_builds(symbolic, folder):
     assert split.c_source.rstrip().endswith(UNITS_END)
     path = build(split.c_source, folder / "split")
     runtime = sorted(p.name for p in (folder / "split").iterdir() if p != path)     # and nothing half-made
-    assert len(runtime) == 1 and runtime[0].startswith("runtime_") and runtime[0].endswith(".o")
+    sparse = "#define LD_SPARSE 1" in split.c_source                                # unit 3, the lanes
+    assert [n.split("_")[0] for n in runtime] == ["lanes", "runtime"][not sparse:] and all(n.endswith(".o") for n in runtime)
     lib = library.Library(split, path)
     with pytest.raises(AttributeError):         # what the units share is hidden in the library
         lib.lib.ld_evaluate_x_ext
@@ -472,7 +473,7 @@ def test_the_runtime_object_is_cached_per_dimensions_and_checked(rss, tmp_path, 
     assert np.array_equal(ud(renamed.replace("renamed", "third"), tmp_path), first)
     assert obj.read_bytes().startswith(b"\x7fELF")
 
-    broken = lambda cc, text, folder: library._Unit(cc, None, 2, folder / "runtime_x.o", "#error broken\n")  # noqa: E731
+    broken = lambda cc, text, folder, k=2: library._Unit(cc, None, k, folder / f"runtime_{k}.o", "#error broken\n")  # noqa: E731
     monkeypatch.setattr(library, "_runtime", broken)
     assert np.array_equal(ud(renamed.replace("renamed", "fourth"), tmp_path / "fallback"), first)
     assert [p.name for p in (tmp_path / "fallback").iterdir() if not p.name.endswith(".so")] == []
@@ -556,22 +557,24 @@ def _live_code(obj) -> list:
 
 
 def test_the_runtime_unit_is_the_models_own_unit_2(rss, tmp_path):
-    """Unit 2 compiled from the runtime text of the dimensions is, instruction for instruction,
-    unit 2 compiled from the model's own source (its stand-ins of the groups never called, the
-    rest the same code), so the cached object changes no result: the 2RSS+PPaP (the sparse path)
-    and the five-bar (the dense one)."""
+    """Units 2 and 3 compiled from the runtime text of the dimensions are, instruction for
+    instruction, those units compiled from the model's own source (its stand-ins of the groups
+    never called, the rest the same code), so the cached objects change no result: the 2RSS+PPaP
+    (the sparse path, whose unit 3 holds the lanes) and the five-bar (the dense one, no unit 3)."""
     from loopdyn.native import codegen, library
     models = {"rss_ppap": rss[1], "five_bar": cached_model(ld.examples.five_bar())[0]}
-    assert ["#define LD_SPARSE 1" in m.c_source for m in models.values()] == [True, False]
+    assert [codegen.has_lanes(m.c_source) for m in models.values()] == [True, False]
     for label, model in models.items():
-        objects = []
-        for name, text in (("own", model.c_source), ("runtime", codegen.runtime_of(model.c_source))):
-            (tmp_path / label / name).mkdir(parents=True)
-            (tmp_path / label / name / "model.c").write_text(text)
-            objects.append(library._Unit(library.compiler(), tmp_path / label / name / "model.c", 2,
-                                         tmp_path / label / name / "u2.o"))
-        own, runtime = (_live_code(u.wait()) for u in objects)
-        assert len(own) > 1000 and own == runtime, label
+        for unit in (2, 3)[:1 + codegen.has_lanes(model.c_source)]:
+            objects = []
+            for name, text in (("own", model.c_source), ("runtime", codegen.runtime_of(model.c_source))):
+                (tmp_path / label / name).mkdir(parents=True, exist_ok=True)
+                (tmp_path / label / name / "model.c").write_text(text)
+                objects.append(library._Unit(library.compiler(), tmp_path / label / name / "model.c", unit,
+                                             tmp_path / label / name / f"u{unit}.o"))
+            own, runtime = (_live_code(u.wait()) for u in objects)
+            assert len(own) > (1000 if unit == 2 else 500) and own == runtime, (label, unit)
+            assert any(name == "lanes_forward" for name, _ in own) == (unit == 3), (label, unit)
 
 
 def test_no_early_compile_on_a_busy_machine_or_a_large_model(tmp_path, monkeypatch):

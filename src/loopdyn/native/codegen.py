@@ -12,10 +12,11 @@ where a singular position is near.  All of it is written against the dimensions 
 Heaviside, NaN) the printer writes as calls of helpers defined in the header below.
 
 The source is one translation unit (what :mod:`loopdyn.io.export_c` ships) that also compiles as
-two halves, ``-DLD_UNIT=1`` and ``-DLD_UNIT=2``, which :func:`loopdyn.native.library.build`
-compiles in parallel and links into the same library: unit 1 the double groups and everything in
-long double (``evaluate_x`` through a hidden wrapper), unit 2 the double chain and the runtime.
-Each function is compiled once, by the same compiler and flags, so both builds compute the same.
+units, ``-DLD_UNIT=1``, ``2`` and ``3``, which :func:`loopdyn.native.library.build` compiles in
+parallel and links into the same library: unit 1 the double groups and everything in long double
+(``evaluate_x`` through a hidden wrapper), unit 2 the double chain and the runtime's drivers,
+unit 3 (on the sparse path, :func:`has_lanes`) the runtime's lanes.  Each function is compiled
+once, by the same compiler and flags, so every build computes the same.
 
 Large models with sparse ``J`` and ``M`` (:func:`sparse_path`) take the sparse path of the runtime,
 ``#define LD_SPARSE 1``: the structural nonzeros of ``J``, ``Φ_q``, ``M`` and ``V`` (the groups'
@@ -24,10 +25,10 @@ matrix outputs (the runtime zeroes its work arrays once, ``LD_ALLOC``, and every
 the same nonzeros), and ``chain.c`` factors ``Ĵ`` as a band and solves eq. (20) in null-space form.
 The define is the one line that chooses: the same source with it flipped builds the other path.
 
-Unit 2 reads no generated expression: it compiles from :func:`runtime_unit`, a text of the
-dimensions alone (the groups' bodies left out; on the sparse path the patterns too), so its object
-is cached per dimension set and, on the dense path, its compiler can start before the derivation
-ends; the full source names that text's digest.
+Units 2 and 3 read no generated expression: they compile from :func:`runtime_unit`, a text of the
+dimensions alone (the groups' bodies left out; on the sparse path the patterns too), so their
+objects are cached per dimension set and, on the dense path, unit 2's compiler can start before
+the derivation ends; the full source names that text's digest.
 """
 from __future__ import annotations
 
@@ -199,10 +200,10 @@ def _symbols(text: str) -> set:
     return set(re.findall(r"\b_[A-Za-z]\w*\b", text))
 
 
-# The last line of a source that compiles as two units: a source with more after it (a test's
+# The last line of a source that compiles as units: a source with more after it (a test's
 # probe, the export's entry points) is built as the one unit it is.
 UNITS_END = "/* end of the units */"
-# Linkage of the two units (LD_UNIT 1, 2; 0 or undefined: the single unit, everything static).
+# Linkage of the units (LD_UNIT 1, 2, 3; 0 or undefined: the single unit, everything static).
 # What one unit defines and the other calls is hidden: the library exports the runtime's entry
 # points only.
 _UNITS = """#ifndef LD_UNIT
@@ -244,7 +245,7 @@ _SELDOM_END = """#pragma pop_macro("LD_KERNEL")
 def c_source(model, functions: dict, stored: dict | None = None) -> str:
     """The whole translation unit for ``model`` (a NumericModel under construction) from its
     groups' C functions by name and their matrices' nonzeros (:func:`patterns` by group; None:
-    the dense path); ``-DLD_UNIT=1`` / ``2`` select its two halves (module docstring).
+    the dense path); ``-DLD_UNIT=1`` / ``2`` select its units (module docstring).
     Where unit 2 of it is :func:`runtime_unit` (the groups' declarations as that one assumes), a
     line before :data:`UNITS_END` names the latter's digest (:func:`runtime_of` reads it)."""
     dims, sparsity = (model.n, model.m, model.m_h, model.k), _sparsity(model, stored)
@@ -260,13 +261,19 @@ _SPARSE = "#define LD_SPARSE 1"
 
 
 def runtime_unit(n: int, m: int, m_h: int, k: int, sparsity: list | None = None) -> str:
-    """The text unit 2 of every model of these dimensions compiles (``-DLD_UNIT=2``): the source
+    """The text units 2 and 3 of every model of these dimensions compiles (``-DLD_UNIT=2``, ``3``): the source
     of :func:`c_source` with the groups' bodies left out, which unit 2 never calls (:func:`_stub`;
     the 2RSS+PPaP's unit 2 is the same machine code, instruction for instruction, either way).
     ``sparsity``: a sparse model's lines of :func:`_sparsity` (its patterns); None the dense path's,
     whose patterns the preprocessor drops."""
     lines = sparsity or _sparsity(SimpleNamespace(n=n, m=m, m_h=m_h), None)
     return _source("the runtime", (n, m, m_h, k), lines, {g: _stub(g) for g in _GROUPS})
+
+
+def has_lanes(source: str) -> bool:
+    """Whether ``source`` has a unit 3, the lanes of ``runtime.c`` (the sparse path; an empty
+    object where the compiler builds no lanes)."""
+    return re.search("^" + _SPARSE + "$", source, re.M) is not None
 
 
 def runtime_of(source: str):
@@ -305,11 +312,11 @@ def _source(title: str, dims, sparsity: list, functions: dict) -> str:
     double = [*NATIVE_GROUPS, *SUBGROUPS]
     head += ["#define real double", "#define R(name) name", "#define REAL_EPSILON DBL_EPSILON", "#define LD_GROUP",
              "#define LD_INLINE LD_HOT", _PRECISION_HELPERS, "#if LD_UNIT == 0\n#define LD_LINK static\n#else\n#define LD_LINK LD_INTERNAL\n#endif",
-             "#if LD_UNIT != 2", *(functions[g] for g in double),
+             "#if LD_UNIT < 2", *(functions[g] for g in double),
              "#else", *(_prototype(functions[g]) for g in double), "#endif",
              "#if LD_UNIT != 1", _KERNELS_BEGIN, chain, _KERNELS_END, "#endif",
              "#undef real", "#undef R", "#undef REAL_EPSILON", "#undef LD_GROUP", "#undef LD_LINK", "#undef LD_INLINE",
-             # long double: in unit 2 only for its types (its functions unused, so not compiled)
+             # long double: in units 2 and 3 only for its types (its functions unused, so not compiled)
              "#define real long double", "#define R(name) name##_x", "#define REAL_EPSILON LDBL_EPSILON",
              "#define LD_GROUP LD_SELDOM", "#define LD_LINK static", "#define LD_INLINE", _PRECISION_HELPERS, _SELDOM_BEGIN,
              *(functions[g] for g in PRECISE_GROUPS), chain, _SELDOM_END]
@@ -318,7 +325,7 @@ def _source(title: str, dims, sparsity: list, functions: dict) -> str:
                  f"LD_INTERNAL int ld_evaluate_x_ext({evaluate[0]}) {{ return R(evaluate)({evaluate[1]}); }}",
                  f"LD_INTERNAL int ld_inputs_ext({inputs[0]});",
                  f"static int ld_inputs({inputs[0]}) {{ return ld_inputs_ext({inputs[1]}); }}",
-                 "#elif LD_UNIT == 2", f"LD_INTERNAL int ld_evaluate_x_ext({evaluate[0]});",
+                 "#elif LD_UNIT >= 2", f"LD_INTERNAL int ld_evaluate_x_ext({evaluate[0]});",
                  "#define evaluate_x ld_evaluate_x_ext", "#endif"]
     head += ["#undef real", "#undef R", "#undef REAL_EPSILON", "#undef LD_GROUP", "#undef LD_LINK", "#undef LD_INLINE",
              "#if LD_UNIT != 1", *_dop853_tables()]

@@ -30,7 +30,7 @@ import numpy as np
 
 from ..cache import cache_dir
 from ..errors import LoopdynError, SingularConfigurationError
-from .codegen import SPARSE_MIN_N, UNITS_END, runtime_of, runtime_unit, sparse_shape
+from .codegen import SPARSE_MIN_N, UNITS_END, has_lanes, runtime_of, runtime_unit, sparse_shape
 from .threads import cores, thread_count
 
 # The machine's instruction scheduling, and sqrt without errno: the same arithmetic bit for bit (no
@@ -90,10 +90,11 @@ def _load(model, slot):
 def build(source: str, folder: Path | None = None) -> Path:
     """Path of the shared library compiled from ``source``, compiling it unless cached.
 
-    A source with units (:mod:`loopdyn.native.codegen`) compiles as its two halves, each its own
-    compiler process at once (the machine's cores), then one link; its unit 2, the runtime of
-    its dimensions, comes from the object cache when there (or from :func:`prepare`'s compiler
-    if one is at work on it).  Any other source compiles as one unit."""
+    A source with units (:mod:`loopdyn.native.codegen`) compiles as its units, each its own
+    compiler process (unit 2 on one core, units 1 and 3 after each other on the other), then one
+    link; its units 2 and 3, the runtime of its dimensions and that runtime's lanes, come from
+    the object cache when there (or from :func:`prepare`'s compiler if one is at work on unit 2).
+    Any other source compiles as one unit."""
     cc = compiler()
     digest = _digest(cc, FLAGS, source)
     folder = Path(folder) if folder is not None else cache_dir() / "native"
@@ -112,9 +113,11 @@ def build(source: str, folder: Path | None = None) -> Path:
         try:
             _link(cc, inputs, out)
         except BuildError:
-            if inputs[-1].parent == Path(tmp):
+            cached = [p for p in inputs if p.parent != Path(tmp)]
+            if not cached:
                 raise
-            inputs[-1].unlink(missing_ok=True)       # a damaged runtime object: compiled again
+            for p in cached:                           # a damaged runtime object: compiled again
+                p.unlink(missing_ok=True)
             _link(cc, _units(cc, source, src, folder), out)
         out.replace(lib)                       # atomic: a concurrent process sees all or nothing
     return lib
@@ -135,25 +138,41 @@ COMPILE = [f for f in FLAGS if f != "-shared"]       # an object of a library
 
 
 def _units(cc, source, src, folder) -> list:
-    """The two objects of the source with units at ``src``: unit 1 compiled beside it, unit 2 from
-    the object cache of ``folder`` (the runtime text of the dimensions,
-    :func:`~loopdyn.native.codegen.runtime_of`), else, or if that fails to build, from ``src``."""
+    """The objects of the source with units at ``src``, in link order: unit 1 compiled beside it;
+    units 2 and 3 from the object cache of ``folder`` (the runtime text of the dimensions,
+    :func:`~loopdyn.native.codegen.runtime_of`), else, or where that fails to build, from ``src``.
+    Unit 2 is the longest (2RSS+PPaP: 1.1 s, against 0.46 s for unit 1 and 0.50 s for unit 3, the
+    lanes): unit 3 starts once unit 1 is done, so that those two share one core while unit 2 has
+    the other (three compilers at once took 1.37-1.75 s, these 1.26-1.41 s, one unit 2 holding
+    the lanes beside unit 1 1.45-1.60 s).  A source without lanes has no unit 3."""
     runtime = runtime_of(source)
     own = lambda k: _Unit(cc, src, k, src.with_name(f"unit{k}.o"))     # noqa: E731
-    units = [own(1)]
-    try:
-        units.append((_runtime(cc, runtime, folder) if runtime is not None else None) or own(2))
-        objects = [u if isinstance(u, Path) else u.wait() for u in units]
-        if objects[1] is None and runtime is not None:     # the runtime's own build failed: the model's
-            units[1] = own(2)
-            objects[1] = units[1].wait()
-    finally:
-        for u in units:
-            if isinstance(u, _Unit):
-                u.cancel()                                 # only where an error came first
-    for unit, obj in zip(units, objects):
+    started = []
+
+    def start(k):
+        started.append((_runtime(cc, runtime, folder, k) if runtime is not None else None) or own(k))
+        return started[-1]
+
+    def done(k, unit):
+        obj = unit if isinstance(unit, Path) else unit.wait()
+        if obj is None and unit.target.parent != src.parent:        # the runtime's own build failed: the model's
+            started.append(unit := own(k))
+            obj = unit.wait()
         if obj is None:
             _check(cc, 1, unit.stderr)
+        return obj
+
+    try:
+        second, first = start(2), own(1)
+        started.append(first)
+        objects = [done(1, first)]
+        if has_lanes(source):
+            objects.append(done(3, start(3)))
+        objects.insert(1, done(2, second))
+    finally:
+        for u in started:
+            if isinstance(u, _Unit):
+                u.cancel()                                 # only where an error came first
     return objects
 
 
@@ -221,22 +240,25 @@ class _Unit:
             shutil.rmtree(self.folder, ignore_errors=True)
 
 
+# The cached objects' names by unit
+_OBJECTS = {2: "runtime", 3: "lanes"}
 # The compilers at work on a runtime object (its cache path -> _Unit), started by prepare
 _PENDING: dict = {}
 _PENDING_LOCK = threading.Lock()
 
 
-def _runtime(cc, text, folder):
-    """The cached object of the runtime unit ``text`` under ``folder`` (a Path), the compiler at
-    work on it (a _Unit), or a new compiler started on it; None where the folder is not writable."""
-    target = folder / f"runtime_{_digest(cc, COMPILE, text)}.o"
+def _runtime(cc, text, folder, number=2):
+    """The cached object of unit ``number`` (2, the runtime, or 3, its lanes) of the runtime text
+    ``text`` under ``folder`` (a Path), the compiler at work on it (a _Unit), or a new compiler
+    started on it; None where the folder is not writable."""
+    target = folder / f"{_OBJECTS[number]}_{_digest(cc, COMPILE, text)}.o"
     with _PENDING_LOCK:
         if target.exists():
             return target
         unit = _PENDING.pop(target, None)
         if unit is None:
             try:
-                unit = _Unit(cc, None, 2, target, text)
+                unit = _Unit(cc, None, number, target, text)
             except OSError:
                 return None
         return unit

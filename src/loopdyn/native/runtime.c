@@ -114,7 +114,90 @@ typedef long long ld_vm __attribute__((vector_size(8 * LD_W), aligned(8)));
         wait = LD_LANES_WAIT;                                                                      \
     }                                                                                              \
     wait -= wait > 0
+/* The lanes' code is unit 3 of loopdyn's own build (codegen), which compiles it on the core that
+ * unit 1 leaves free while unit 2 compiles the rest of the runtime; unit 2 calls its two entries,
+ * lanes_forward() and lanes_inverse(), across the units (out of line either way: the callers are
+ * not AVX2 code).  The single unit (LD_UNIT 0) holds both halves. */
+#if LD_UNIT >= 2
+#define LD_LANE_ENTRY LD_INTERNAL LD_LANE_CODE
+#else
+#define LD_LANE_ENTRY LD_LANE_CODE static
+#endif
 
+/* whether this processor has AVX2 (GCC's record of it, filled once) */
+static int lanes_available(void)
+{
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("avx2");
+}
+
+
+typedef struct {
+    ld_v band[SZ(LD_M * 3 * LD_M)], dinv[SZ(LD_M)], Y[SZ(LD_M * (LD_P + 1))], X[SZ(LD_M * (LD_P + 1))];
+    ld_v sc[SZ(LD_M)], B[SZ(LD_N * LD_P)], r[LD_N], A[SZ(LD_P * LD_P)], tau[SZ(LD_P)], MB[SZ(LD_N * LD_P)];
+    ld_v f[LD_N], d[LD_N], rest[LD_N];
+    ld_v Jv[SZ(LD_NNZ)], Mv[LD_N * LD_N];      /* J's and M's nonzeros in lanes, gathered once (pattern order) */
+    ld_vm piv[SZ(LD_M)], apiv[SZ(LD_P)];
+    /* the groups of the other samples (the first one's in the work arrays) */
+    double M[LD_W - 1][LD_N * LD_N], h[LD_W - 1][LD_N], Q[LD_W - 1][SZ(LD_N * LD_K)], J[LD_W - 1][SZ(LD_M * LD_N)];
+    double bias[LD_W - 1][SZ(LD_M)], V[LD_W - 1][LD_N * LD_N], wk[LD_W - 1][LD_N];
+} ld_lanes_t;
+
+/* the work arrays of the batched forward dynamics: the chain's, and the lanes' */
+typedef struct {
+    ld_work_t chain;
+    ld_lanes_t lanes;
+} ld_fd_work_t;
+#define LD_FD_LANES(w) (&(w)->lanes)
+#else
+typedef struct {
+    ld_work_t chain;
+} ld_fd_work_t;
+#define LD_FD_LANES(w) NULL
+#endif
+
+/* ‖A⁻¹‖₁ of BᵀQ (LD_P x LD_P) from its adjugate where LD_P <= 3, else NaN (lu_inverse_norm1()
+ * then serves): one division where the inverse from the LU took LD_P² and a solve of its own
+ * (2RSS+PPaP ID 0.96x). */
+#define LD_MAX(a, b) ((a) > (b) ? (a) : (b))
+/* the body, for a type T with ABS and MAX (the lanes' too) */
+#if LD_P == 1
+#define LD_ADJUGATE_NORM1(T, A, ABS, MAX) { return 1.0 / ABS(A[0]); }
+#elif LD_P == 2
+#define LD_ADJUGATE_NORM1(T, A, ABS, MAX) {                                                                  \
+    const T det = A[0] * A[3] - A[1] * A[2], s0 = ABS(A[3]) + ABS(A[2]), s1 = ABS(A[1]) + ABS(A[0]);         \
+    return MAX(s0, s1) / ABS(det);                                                                           \
+}
+#elif LD_P == 3
+/* column j of adj A is row j of the cofactors */
+#define LD_ADJUGATE_NORM1(T, A, ABS, MAX) {                                                                  \
+    const T c00 = A[4] * A[8] - A[5] * A[7], c01 = A[5] * A[6] - A[3] * A[8], c02 = A[3] * A[7] - A[4] * A[6]; \
+    const T det = A[0] * c00 + A[1] * c01 + A[2] * c02;                                                      \
+    const T s0 = ABS(c00) + ABS(c01) + ABS(c02);                                                             \
+    const T s1 = ABS(A[2] * A[7] - A[1] * A[8]) + ABS(A[0] * A[8] - A[2] * A[6]) + ABS(A[1] * A[6] - A[0] * A[7]); \
+    const T s2 = ABS(A[1] * A[5] - A[2] * A[4]) + ABS(A[2] * A[3] - A[0] * A[5]) + ABS(A[0] * A[4] - A[1] * A[3]); \
+    const T big = MAX(s0, s1);                                                                               \
+    return MAX(big, s2) / ABS(det);                                                                          \
+}
+#else
+#define LD_ADJUGATE_NORM1(T, A, ABS, MAX) { (void)A; return NAN; }
+#endif
+
+/* the work arrays of the batched inverse dynamics (the lanes' too) */
+typedef struct {
+    double M[LD_N * LD_N], h[LD_N], Q[SZ(LD_N * LD_K)], J[SZ(LD_M * LD_N)];
+    double X[SZ(LD_M * (LD_P + 1))], B[SZ(LD_N * LD_P)], A[SZ(LD_P * LD_P)], r[LD_N];
+    int piv[SZ(LD_P)];
+    ld_factor_t F;
+    const double *p;
+#if LD_ID_LANES
+    ld_lanes_t lanes;
+#endif
+} ld_id_work_t;
+
+/* --- the lanes' code ------------------------------------------------------------------------------ */
+#ifdef LD_LANES
+#if LD_UNIT != 2
 LD_LANE_CODE static inline int v_any(ld_vm m)
 {
     long long any = 0;
@@ -128,24 +211,6 @@ LD_LANE_CODE static void lanes_gather(ld_v *out, const ld_pattern_t *pat, const 
     for (int i = 0; i < LD_N; i++)
         for (int e = pat->ptr[i]; e < pat->ptr[i + 1]; e++) out[e] = V_GATHER(A, i * LD_N + pat->col[e]);
 }
-
-/* whether this processor has AVX2 (GCC's record of it, filled once) */
-static int lanes_available(void)
-{
-    __builtin_cpu_init();
-    return __builtin_cpu_supports("avx2");
-}
-
-typedef struct {
-    ld_v band[SZ(LD_M * 3 * LD_M)], dinv[SZ(LD_M)], Y[SZ(LD_M * (LD_P + 1))], X[SZ(LD_M * (LD_P + 1))];
-    ld_v sc[SZ(LD_M)], B[SZ(LD_N * LD_P)], r[LD_N], A[SZ(LD_P * LD_P)], tau[SZ(LD_P)], MB[SZ(LD_N * LD_P)];
-    ld_v f[LD_N], d[LD_N], rest[LD_N];
-    ld_v Jv[SZ(LD_NNZ)], Mv[LD_N * LD_N];      /* J's and M's nonzeros in lanes, gathered once (pattern order) */
-    ld_vm piv[SZ(LD_M)], apiv[SZ(LD_P)];
-    /* the groups of the other samples (the first one's in the work arrays) */
-    double M[LD_W - 1][LD_N * LD_N], h[LD_W - 1][LD_N], Q[LD_W - 1][SZ(LD_N * LD_K)], J[LD_W - 1][SZ(LD_M * LD_N)];
-    double bias[LD_W - 1][SZ(LD_M)], V[LD_W - 1][LD_N * LD_N], wk[LD_W - 1][LD_N];
-} ld_lanes_t;
 
 /* band_solve_n() in the lanes: nrhs right-hand sides b (rows x nrhs, row stride ldb) */
 LD_LANE_CODE __attribute__((always_inline)) static inline void lanes_band_solve(const ld_lanes_t *L, const ld_plan_t *P, ld_v *b, int nrhs, int ldb)
@@ -371,9 +436,9 @@ LD_LANE_CODE static void lanes_null_solve(ld_lanes_t *L, const ld_plan_t *P, con
  * there, and its refinement where B's growth passes LD_REFINE_ABOVE, lane by lane: a lane that
  * stops keeps its u̇ while the others go on): LD_OK with q̇ and u̇ written, or not (a lane off the
  * usual way). */
-LD_LANE_CODE static int lanes_forward(ld_work_t *w, ld_lanes_t *L, int s, const double *t, const double *q,
-                                      const double *u, const double *tau, const int *ind_u, const int *dep_u,
-                                      double *qd, double *ud)
+LD_LANE_ENTRY int lanes_forward(ld_work_t *w, ld_lanes_t *L, int s, const double *t, const double *q,
+                                const double *u, const double *tau, const int *ind_u, const int *dep_u,
+                                double *qd, double *ud)
 {
     ld_plan_t *P = &w->acc.F.plan;
     const ld_pattern_t *pj = LD_PATTERN(J), *pm = LD_PATTERN(M), *pv = LD_PATTERN(V);
@@ -452,138 +517,15 @@ LD_LANE_CODE static int lanes_forward(ld_work_t *w, ld_lanes_t *L, int s, const 
     return LD_OK;
 }
 
-/* the work arrays of the batched forward dynamics: the chain's, and the lanes' */
-typedef struct {
-    ld_work_t chain;
-    ld_lanes_t lanes;
-} ld_fd_work_t;
-#define LD_FD_LANES(w) (&(w)->lanes)
-#else
-typedef struct {
-    ld_work_t chain;
-} ld_fd_work_t;
-#define LD_FD_LANES(w) NULL
-#endif
-
-/* --- the right-hand side of eq. (20) for full (q, u), over N states (q̇, u̇ each N x LD_N) -------- */
-static int forward_dynamics(ld_work_t *w, void *lanes_work, int N, const double *t, const double *q, const double *u,
-                            const double *tau, const int *ind_u, const int *dep_u, double *qd, double *ud, int *bad)
-{
-#ifdef LD_LANES
-    ld_lanes_t *lanes = lanes_work && lanes_available() ? lanes_work : NULL;      /* NULL: one sample at a time */
-    int wait = 0;
-#else
-    (void)lanes_work;
-#endif
-    for (int s = 0; s < N; s++) {
-#ifdef LD_LANES
-        LD_TRY_LANES(lanes, lanes_forward(w, lanes, s, t, q, u, tau, ind_u, dep_u, qd, ud));
-#endif
-        *bad = s;
-        if (accelerations(w, q + s * LD_N, u + s * LD_N, t[s], tau + s * LD_K, ind_u, dep_u, NULL, NULL, 0.0,
-                          qd + s * LD_N, ud + s * LD_N))
-            return LD_SINGULAR;
-    }
-    *bad = -1;
-    return LD_OK;
-}
-
-typedef struct {
-    const double *p, *t, *q, *u, *tau;
-    const int *ind_u, *dep_u;
-    double *qd, *ud;
-} ld_fd_args_t;
-
-static int forward_block(const void *args, int s0, int n, int *bad)
-{
-    const ld_fd_args_t *a = args;
-    WITH_WORK(ld_fd_work_t, w, w->chain.p = a->p,
-              forward_dynamics(&w->chain, LD_FD_LANES(w), n, a->t + s0, a->q + s0 * LD_N, a->u + s0 * LD_N, a->tau + s0 * LD_K, a->ind_u,
-                               a->dep_u, a->qd + s0 * LD_N, a->ud + s0 * LD_N, bad));
-}
-
-int ld_forward_dynamics(const double *p, int N, int threads, const double *t, const double *q, const double *u,
-                        const double *tau, const int *ind_u, const int *dep_u, double *qd, double *ud, int *bad)
-{
-    const ld_fd_args_t a = {p, t, q, u, tau, ind_u, dep_u, qd, ud};
-    return in_blocks(forward_block, &a, N, threads, bad);
-}
-
-/* The 1-norm (largest column sum) of an n x n matrix. */
-static double norm1(int n, const double *A)
-{
-    double big = 0.0;
-    for (int j = 0; j < n; j++) {
-        double c = 0.0;
-        for (int i = 0; i < n; i++) c += fabs(A[i * n + j]);
-        big = c > big ? c : big;
-    }
-    return big;
-}
-
-/* ‖A⁻¹‖₁ of BᵀQ (LD_P x LD_P) from its adjugate where LD_P <= 3, else NaN (lu_inverse_norm1()
- * then serves): one division where the inverse from the LU took LD_P² and a solve of its own
- * (2RSS+PPaP ID 0.96x). */
-#define LD_MAX(a, b) ((a) > (b) ? (a) : (b))
-/* the body, for a type T with ABS and MAX (the lanes' too) */
-#if LD_P == 1
-#define LD_ADJUGATE_NORM1(T, A, ABS, MAX) { return 1.0 / ABS(A[0]); }
-#elif LD_P == 2
-#define LD_ADJUGATE_NORM1(T, A, ABS, MAX) {                                                                  \
-    const T det = A[0] * A[3] - A[1] * A[2], s0 = ABS(A[3]) + ABS(A[2]), s1 = ABS(A[1]) + ABS(A[0]);         \
-    return MAX(s0, s1) / ABS(det);                                                                           \
-}
-#elif LD_P == 3
-/* column j of adj A is row j of the cofactors */
-#define LD_ADJUGATE_NORM1(T, A, ABS, MAX) {                                                                  \
-    const T c00 = A[4] * A[8] - A[5] * A[7], c01 = A[5] * A[6] - A[3] * A[8], c02 = A[3] * A[7] - A[4] * A[6]; \
-    const T det = A[0] * c00 + A[1] * c01 + A[2] * c02;                                                      \
-    const T s0 = ABS(c00) + ABS(c01) + ABS(c02);                                                             \
-    const T s1 = ABS(A[2] * A[7] - A[1] * A[8]) + ABS(A[0] * A[8] - A[2] * A[6]) + ABS(A[1] * A[6] - A[0] * A[7]); \
-    const T s2 = ABS(A[1] * A[5] - A[2] * A[4]) + ABS(A[2] * A[3] - A[0] * A[5]) + ABS(A[0] * A[4] - A[1] * A[3]); \
-    const T big = MAX(s0, s1);                                                                               \
-    return MAX(big, s2) / ABS(det);                                                                          \
-}
-#else
-#define LD_ADJUGATE_NORM1(T, A, ABS, MAX) { (void)A; return NAN; }
-#endif
-static double adjugate_norm1(const double *A) LD_ADJUGATE_NORM1(double, A, fabs, LD_MAX)
-
-/* ‖A⁻¹‖₁ from the LU factors lu, piv of A (LD_P x LD_P), its inverse column by column: where
- * adjugate_norm1() does not serve (p > 3, a scale out of its range, det A rounded to 0).  Out of
- * line: inlined in the loop for its rare use, it cost the 2RSS+PPaP's ID 2 %. */
-#if defined(__GNUC__)
-__attribute__((noinline))
-#endif
-static double lu_inverse_norm1(const double *lu, const int *piv)
-{
-    double Ainv[SZ(LD_P * LD_P)];
-    for (int i = 0; i < LD_P * LD_P; i++) Ainv[i] = (i % (LD_P + 1)) == 0 ? 1.0 : 0.0;
-    lu_solve(LD_P, lu, piv, Ainv, LD_P, LD_P);
-    return norm1(LD_P, Ainv);
-}
-
-/* --- inverse dynamics over N samples: Bᵀ Q τ = Bᵀ (M u̇ + h), eq. (19) ----------------------------- */
-typedef struct {
-    double M[LD_N * LD_N], h[LD_N], Q[SZ(LD_N * LD_K)], J[SZ(LD_M * LD_N)];
-    double X[SZ(LD_M * (LD_P + 1))], B[SZ(LD_N * LD_P)], A[SZ(LD_P * LD_P)], r[LD_N];
-    int piv[SZ(LD_P)];
-    ld_factor_t F;
-    const double *p;
-#if LD_ID_LANES
-    ld_lanes_t lanes;
-#endif
-} ld_id_work_t;
-
 #if LD_ID_LANES
 LD_LANE_CODE static inline ld_v lanes_adjugate_norm1(const ld_v *A) LD_ADJUGATE_NORM1(ld_v, A, V_ABS, V_MAX)
 
 /* Samples s .. s + LD_W - 1 of inverse_dynamics() (its arguments) in the lanes: LD_OK with their
  * outputs written, or not (then nothing written that the one-sample code does not write again). */
-LD_LANE_CODE static int lanes_inverse(ld_id_work_t *w, ld_lanes_t *L, int s, const double *t, const double *q,
-                                      const double *u, const double *ud, const int *ind_u, const int *dep_u,
-                                      double growth_limit, double cond_limit, double *tau, double *cond,
-                                      double *growth_out, double *sign_out)
+LD_LANE_ENTRY int lanes_inverse(ld_id_work_t *w, ld_lanes_t *L, int s, const double *t, const double *q,
+                                const double *u, const double *ud, const int *ind_u, const int *dep_u,
+                                double growth_limit, double cond_limit, double *tau, double *cond,
+                                double *growth_out, double *sign_out)
 {
     ld_plan_t *P = &w->F.plan;
     const ld_pattern_t *pj = LD_PATTERN(J), *pm = LD_PATTERN(M), *pq = LD_PATTERN(Q);
@@ -650,7 +592,94 @@ LD_LANE_CODE static int lanes_inverse(ld_id_work_t *w, ld_lanes_t *L, int s, con
     return LD_OK;
 }
 #endif
+#else
+LD_LANE_ENTRY int lanes_forward(ld_work_t *w, ld_lanes_t *L, int s, const double *t, const double *q,
+                                const double *u, const double *tau, const int *ind_u, const int *dep_u,
+                                double *qd, double *ud);
+#if LD_ID_LANES
+LD_LANE_ENTRY int lanes_inverse(ld_id_work_t *w, ld_lanes_t *L, int s, const double *t, const double *q,
+                                const double *u, const double *ud, const int *ind_u, const int *dep_u,
+                                double growth_limit, double cond_limit, double *tau, double *cond,
+                                double *growth_out, double *sign_out);
+#endif
+#endif
+#endif
 
+#if LD_UNIT != 3                /* the drivers: unit 2 of loopdyn's own build (codegen) */
+
+/* --- the right-hand side of eq. (20) for full (q, u), over N states (q̇, u̇ each N x LD_N) -------- */
+static int forward_dynamics(ld_work_t *w, void *lanes_work, int N, const double *t, const double *q, const double *u,
+                            const double *tau, const int *ind_u, const int *dep_u, double *qd, double *ud, int *bad)
+{
+#ifdef LD_LANES
+    ld_lanes_t *lanes = lanes_work && lanes_available() ? lanes_work : NULL;      /* NULL: one sample at a time */
+    int wait = 0;
+#else
+    (void)lanes_work;
+#endif
+    for (int s = 0; s < N; s++) {
+#ifdef LD_LANES
+        LD_TRY_LANES(lanes, lanes_forward(w, lanes, s, t, q, u, tau, ind_u, dep_u, qd, ud));
+#endif
+        *bad = s;
+        if (accelerations(w, q + s * LD_N, u + s * LD_N, t[s], tau + s * LD_K, ind_u, dep_u, NULL, NULL, 0.0,
+                          qd + s * LD_N, ud + s * LD_N))
+            return LD_SINGULAR;
+    }
+    *bad = -1;
+    return LD_OK;
+}
+
+typedef struct {
+    const double *p, *t, *q, *u, *tau;
+    const int *ind_u, *dep_u;
+    double *qd, *ud;
+} ld_fd_args_t;
+
+static int forward_block(const void *args, int s0, int n, int *bad)
+{
+    const ld_fd_args_t *a = args;
+    WITH_WORK(ld_fd_work_t, w, w->chain.p = a->p,
+              forward_dynamics(&w->chain, LD_FD_LANES(w), n, a->t + s0, a->q + s0 * LD_N, a->u + s0 * LD_N, a->tau + s0 * LD_K, a->ind_u,
+                               a->dep_u, a->qd + s0 * LD_N, a->ud + s0 * LD_N, bad));
+}
+
+int ld_forward_dynamics(const double *p, int N, int threads, const double *t, const double *q, const double *u,
+                        const double *tau, const int *ind_u, const int *dep_u, double *qd, double *ud, int *bad)
+{
+    const ld_fd_args_t a = {p, t, q, u, tau, ind_u, dep_u, qd, ud};
+    return in_blocks(forward_block, &a, N, threads, bad);
+}
+
+/* The 1-norm (largest column sum) of an n x n matrix. */
+static double norm1(int n, const double *A)
+{
+    double big = 0.0;
+    for (int j = 0; j < n; j++) {
+        double c = 0.0;
+        for (int i = 0; i < n; i++) c += fabs(A[i * n + j]);
+        big = c > big ? c : big;
+    }
+    return big;
+}
+
+static double adjugate_norm1(const double *A) LD_ADJUGATE_NORM1(double, A, fabs, LD_MAX)
+
+/* ‖A⁻¹‖₁ from the LU factors lu, piv of A (LD_P x LD_P), its inverse column by column: where
+ * adjugate_norm1() does not serve (p > 3, a scale out of its range, det A rounded to 0).  Out of
+ * line: inlined in the loop for its rare use, it cost the 2RSS+PPaP's ID 2 %. */
+#if defined(__GNUC__)
+__attribute__((noinline))
+#endif
+static double lu_inverse_norm1(const double *lu, const int *piv)
+{
+    double Ainv[SZ(LD_P * LD_P)];
+    for (int i = 0; i < LD_P * LD_P; i++) Ainv[i] = (i % (LD_P + 1)) == 0 ? 1.0 : 0.0;
+    lu_solve(LD_P, lu, piv, Ainv, LD_P, LD_P);
+    return norm1(LD_P, Ainv);
+}
+
+/* --- inverse dynamics over N samples: Bᵀ Q τ = Bᵀ (M u̇ + h), eq. (19) ----------------------------- */
 static int inverse_dynamics(ld_id_work_t *w, int N, const double *t, const double *q, const double *u,
                             const double *ud, const int *ind_u, const int *dep_u, double growth_limit,
                             double cond_limit, double *tau, double *cond, double *growth_out, double *sign_out, int *bad)
@@ -1269,3 +1298,4 @@ int ld_inverse_dynamics_1(void *work, const double *p, double t, const double *q
     w->p = p;
     return inverse_dynamics(w, 1, &t, q, u, ud, ind_u, dep_u, growth_limit, cond_limit, tau, cond, &growth, &sign, &bad);
 }
+#endif
