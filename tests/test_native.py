@@ -163,6 +163,115 @@ def _lanes_agree(lib, call, args):
     return len(ok)
 
 
+# The lanes' kernels (runtime.c) on LD_W inputs at once, beside the one-sample kernels they repeat
+# lane by lane: BᵀQ's LU and solve (lanes_lu, lanes_lu_solve against lu, lu_solve) and the banded
+# elimination of Ĵ (lanes_eliminate against eliminate), outputs and failures per lane.
+_KERNELS = r"""
+#ifdef LD_LANES
+LD_LANE_CODE static void probe_lanes(const double *A, const double *b, const double *const *J, ld_factor_t *F,
+                                     double *x, long long *bad, double *X, long long *bad_X)
+{
+    static ld_lanes_t L;
+    ld_v Av[LD_P * LD_P], bv[LD_P];
+    ld_vm piv[LD_P];
+    for (int l = 0; l < LD_W; l++) {
+        for (int e = 0; e < LD_P * LD_P; e++) Av[e][l] = A[l * LD_P * LD_P + e];
+        for (int i = 0; i < LD_P; i++) bv[i][l] = b[l * LD_P + i];
+    }
+    const ld_vm m = lanes_lu(Av, piv);
+    lanes_lu_solve(Av, piv, bv);
+    ld_v g;
+    const ld_vm mX = lanes_eliminate(&L, &F->plan, LD_PATTERN(J), J, &g);
+    for (int l = 0; l < LD_W; l++) {
+        bad[l] = m[l], bad_X[l] = mX[l];
+        for (int i = 0; i < LD_P; i++) x[l * LD_P + i] = bv[i][l];
+        for (int i = 0; i < LD_M * (LD_P + 1); i++) X[l * LD_M * (LD_P + 1) + i] = L.X[i][l];
+    }
+}
+#endif
+
+/* A: LD_W matrices LD_P x LD_P, b: LD_W vectors; J: LD_W matrices LD_M x LD_N, on the partition
+ * ind, dep.  The lanes' outputs in x, bad, X, bad_X and the one-sample code's in x1 .. bad_X1;
+ * returns LD_W, or 0 where there are no lanes. */
+int probe(const double *A, const double *b, const double *J, const int *ind, const int *dep, double *x, int *bad,
+          double *X, int *bad_X, double *x1, int *bad1, double *X1, int *bad_X1)
+{
+#ifdef LD_LANES
+    static ld_factor_t F;
+    if (!lanes_available()) return 0;
+    plan_make(&F.plan, LD_PATTERN(J), LD_M, ind, dep);
+    const double *Js[LD_W];
+    long long m[LD_W], mX[LD_W];
+    for (int l = 0; l < LD_W; l++) Js[l] = J + l * LD_M * LD_N;
+    probe_lanes(A, b, Js, &F, x, m, X, mX);
+    for (int l = 0; l < LD_W; l++) {
+        double a[LD_P * LD_P], growth;
+        int piv[LD_P];
+        bad[l] = m[l] != 0, bad_X[l] = mX[l] != 0;
+        memcpy(a, A + l * LD_P * LD_P, sizeof a);
+        memcpy(x1 + l * LD_P, b + l * LD_P, sizeof(double) * LD_P);
+        bad1[l] = lu(LD_P, a, piv) != 0;
+        if (!bad1[l]) lu_solve(LD_P, a, piv, x1 + l * LD_P, 1, 1);
+        bad_X1[l] = eliminate(LD_PATTERN(J), LD_M, Js[l], NULL, ind, dep, X1 + l * LD_M * (LD_P + 1), &growth, &F) != 0;
+    }
+    return LD_W;
+#else
+    (void)A, (void)b, (void)J, (void)ind, (void)dep, (void)x, (void)bad, (void)X, (void)bad_X;
+    (void)x1, (void)bad1, (void)X1, (void)bad_X1;
+    return 0;
+#endif
+}
+"""
+
+
+def test_the_lanes_kernels_are_the_one_sample_kernels_lane_by_lane(rss, tmp_path):
+    """The kernels the lanes repeat, fed inputs no state reaches: exact zeros of both signs in
+    BᵀQ and its right-hand side (a term the one-sample solve skips at a zero multiplier would turn
+    -0 into +0), singular and non-finite matrices in some lanes only, and a Ĵ singular to rounding
+    in one lane (the degenerate test, which the row-scaled LU's pivots pass).  Every lane must
+    fail where the one-sample kernel fails, pass where it passes, and where both pass give its
+    numbers to the byte."""
+    import ctypes
+    if not _avx2():
+        pytest.skip("no AVX2 here: the lanes are not built to run (ld_lanes() is 1)")
+    _, model = rss
+    lib = ctypes.CDLL(str(build(model.c_source + _KERNELS, tmp_path)))
+    lib.probe.argtypes = [ctypes.c_void_p] * 13
+    W, P, M, N = 4, model.n - model.m, model.m, model.n
+    ind = np.array(default_independent(model, ld.assemble(model)), np.int32)
+    dep = np.array(complement(N, ind), np.int32)
+    J0 = model.velocity(np.array([q for q, _, _ in _random_states(model, 2 * W)[1]]), np.zeros(2 * W))[0]  # (2W, M, N)
+    rng = np.random.default_rng(3)
+    zero = lambda a, share: np.where(rng.random(a.shape) < share, rng.choice([0.0, -0.0], a.shape), a)  # noqa: E731
+    failed = passed = 0
+    for trial in range(300):
+        A = zero(rng.normal(size=(W, P, P)) * 10.0 ** rng.integers(-3, 4, (W, 1, 1)), 0.3)
+        A[:, 0, 1:] = 0.0 if trial % 2 else A[:, 0, 1:]            # zero multipliers in every lane
+        b = zero(rng.normal(size=(W, P)), 0.4)
+        if trial % 5 == 1:
+            A[trial % W, :, trial % P] = 0.0                       # singular in one lane
+        if trial % 7 == 2:
+            A[(trial + 1) % W, 1, 1] = [np.inf, np.nan][trial % 2]
+        J = J0[rng.integers(0, 2 * W, W)].copy()
+        J[rng.random(J.shape) < 0.1] *= 0.0                        # exact zeros (of either sign) in Ĵ
+        if trial % 3 == 0:
+            J[trial % W][:, dep[trial % M]] *= [1e-15, 1e-11, 0.0][trial % 9 // 3]   # degenerate, not, singular
+        if trial % 11 == 4:
+            J[(trial + 2) % W, trial % M, ind[0]] = np.nan
+        A, b, J = (np.ascontiguousarray(a, float) for a in (A, b, J))
+        out = [np.zeros((W, P)), np.zeros(W, np.int32), np.zeros((W, M, P + 1)), np.zeros(W, np.int32)]
+        one = [np.zeros_like(a) for a in out]
+        assert lib.probe(*(a.ctypes.data for a in (A, b, J, ind, dep, *out, *one))) == W
+        for l in range(W):
+            for k in (0, 2):                                      # x and bad, X and bad_X
+                assert out[k + 1][l] == one[k + 1][l], (trial, l, k)
+                if not one[k + 1][l]:
+                    assert out[k][l].tobytes() == one[k][l].tobytes(), (trial, l, k)
+            failed += one[3][l]
+            passed += not one[3][l]
+    assert failed > 50 and passed > 500          # both ways, many times
+
+
 @pytest.mark.parametrize("seed", range(4))
 def test_lanes_on_far_states_exact_zeros_and_other_partitions(seed):
     """The lanes against the one-sample code where their paths part: states far from the
