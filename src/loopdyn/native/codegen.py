@@ -323,10 +323,11 @@ def _source(title: str, dims, sparsity: list, functions: dict) -> str:
     if units:          # what unit 2's runtime calls in unit 1, and unit 1's long double chain in unit 2
         head += ["#if LD_UNIT == 1",
                  f"LD_INTERNAL int ld_evaluate_x_ext({evaluate[0]}) {{ return R(evaluate)({evaluate[1]}); }}",
-                 f"LD_INTERNAL int ld_inputs_ext({inputs[0]});",
-                 f"static int ld_inputs({inputs[0]}) {{ return ld_inputs_ext({inputs[1]}); }}",
                  "#elif LD_UNIT >= 2", f"LD_INTERNAL int ld_evaluate_x_ext({evaluate[0]});",
-                 "#define evaluate_x ld_evaluate_x_ext", "#endif"]
+                 "#define evaluate_x ld_evaluate_x_ext", "#endif",
+                 "#if LD_UNIT == 1 || LD_UNIT == 3",           # (unit 3 calls neither: its chain is unused)
+                 f"LD_INTERNAL int ld_inputs_ext({inputs[0]});",
+                 f"static int ld_inputs({inputs[0]}) {{ return ld_inputs_ext({inputs[1]}); }}", "#endif"]
     head += ["#undef real", "#undef R", "#undef REAL_EPSILON", "#undef LD_GROUP", "#undef LD_LINK", "#undef LD_INLINE",
              "#if LD_UNIT != 1", *_dop853_tables()]
     tail = ["#if LD_UNIT == 2", f"LD_INTERNAL int ld_inputs_ext({inputs[0]}) {{ return ld_inputs({inputs[1]}); }}",
