@@ -8,7 +8,7 @@ from loopdyn.native.library import native
 from loopdyn.native.threads import MIN_SAMPLES, cores, one_thread, thread_count
 from loopdyn.solve.partition import complement, default_independent, resolve_indices
 
-N = 3000                     # 11 segments of the inverse kinematics' path, blocks of 1000 per thread
+N = 3000                     # 11 segments of the inverse kinematics' path; 16 chunks of 188 samples on two threads
 
 
 @pytest.fixture(scope="module")
@@ -59,11 +59,15 @@ def test_the_first_failing_sample_in_sample_order_is_reported(rss):
     ind = default_independent(model, kin.q[0], t[0])
     dep = complement(model.n, ind)
     q = kin.q.copy()
-    q[[700, 2600]] = np.nan                    # in the first thread's block and in the last one's
-    for T in (1, 2, 3):
-        code, *_, bad, _, _ = lib.inverse_dynamics(t, q, kin.u, kin.ud, ind, dep, 1e10, threads=T)
-        assert (code, bad) == ("singular", 700)
-        assert lib.forward_dynamics(t, q, kin.u, np.zeros(model.k), ind, dep, threads=T)[3] == 700
+    q[[700, 2600]] = np.nan                    # in an early chunk and in one of the last
+    many, late = kin.q.copy(), kin.q.copy()
+    many[1234::97] = np.nan                    # in every chunk from the 7th on (chunks of 188 on two threads)
+    late[[1129, *range(1503, N, 188)]] = np.nan     # early in the 7th, at the end of every one after it:
+    for T in (1, 2, 3, 8) * 5:                      # those fail after the 7th, the lowest is still the first
+        for Q, first in ((q, 700), (many, 1234), (late, 1129)):
+            code, *_, bad, _, _ = lib.inverse_dynamics(t, Q, kin.u, kin.ud, ind, dep, 1e10, threads=T)
+            assert (code, bad) == ("singular", first)
+            assert lib.forward_dynamics(t, Q, kin.u, np.zeros(model.k), ind, dep, threads=T)[3] == first
     # inverse kinematics: an input out of reach in the middle of a later segment
     free, ind_q = complement(model.n, resolve_indices(model, traj.names)), resolve_indices(model, traj.names)
     qi, ui, udi = traj.sample(t)

@@ -20,57 +20,95 @@
     } while (0)
 
 /* --- the batched drivers over T threads --------------------------------------------------------
- * The N samples are cut into T contiguous blocks, block k holding samples N k / T .. N (k+1) / T;
- * each block runs the one-thread loop with its own work arrays.  A block stops at its first failing
- * sample, so the failure of the lowest failing block is the first in sample order: the code and
- * the sample one thread reports.  Samples are independent of each other, so every output is bit for
- * bit that of one thread (after a failure, later samples are unspecified in both cases). */
+ * The N samples are cut into contiguous chunks (one chunk on one thread; about LD_CHUNKS_PER_THREAD
+ * chunks a thread on more), which the T threads take in order as each becomes free, each thread
+ * with its own work arrays per chunk.  Taken, not dealt: on a shared machine one core may run at
+ * half the other's speed, or wake a millisecond late from idle (a vCPU the host had lent out),
+ * and fixed halves then wait for the slower one.  A chunk stops at its first failing sample, and
+ * no chunk after the lowest failed one is started, while every chunk before it was taken earlier
+ * and runs to its end: its failure is the first in sample order, the code and the sample one
+ * thread reports.  Samples are independent of each other, so every output is bit for bit that of
+ * one thread, whichever thread took it (after a failure, later samples are unspecified in both
+ * cases). */
 #define LD_MAX_THREADS 64
+#define LD_CHUNKS_PER_THREAD 8
+#define LD_MAX_CHUNKS (LD_CHUNKS_PER_THREAD * LD_MAX_THREADS)
 
-typedef int (*ld_block_fn)(const void *args, int s0, int n, int *bad);
+/* fn(args, s0, n, work, bad): items s0 .. s0 + n - 1, with the work arrays of the thread that runs it
+ * in *work (NULL at its first chunk: fn allocates them there, with CHUNK_WORK) */
+typedef int (*ld_block_fn)(const void *args, int s0, int n, void **work, int *bad);
 typedef struct {
     ld_block_fn fn;
     const void *args;
-    int s0, n, code, bad;
-    char apart[64];      /* each block's bad, which its thread writes at every sample, on a cache line of
-                          * its own, not moving between the cores (measured against the shared line:
-                          * no difference here, the store buffer hides it; kept apart on principle) */
-} ld_block_t;
+    int N, size, chunks;
+    int next;            /* the next chunk to take (taken atomically) */
+    int failed;          /* the lowest chunk that failed so far, else chunks (lowered atomically) */
+    int code[LD_MAX_CHUNKS], bad[LD_MAX_CHUNKS];     /* each chunk's, written once, read after the join */
+} ld_chunks_t;
 
-static void *run_block(void *b_)
+#ifdef LD_THREADS
+#define LD_TAKE(x) __atomic_fetch_add(x, 1, __ATOMIC_RELAXED)
+#define LD_READ(x) __atomic_load_n(x, __ATOMIC_RELAXED)
+#define LD_LOWER(x, v) do {                                                                              \
+        int seen_ = LD_READ(x);                                                                      \
+        while ((v) < seen_ && !__atomic_compare_exchange_n(x, &seen_, v, 0, __ATOMIC_RELAXED, __ATOMIC_RELAXED)) {} \
+    } while (0)
+#else
+#define LD_TAKE(x) ((*(x))++)
+#define LD_READ(x) (*(x))
+#define LD_LOWER(x, v) do { if ((v) < *(x)) *(x) = (v); } while (0)
+#endif
+
+/* The work arrays of a chunk, those of the thread's chunks before if any (zeroed once on the sparse
+ * path, LD_ALLOC, as the groups there write the same nonzeros at every evaluation) */
+#define CHUNK_WORK(type, name, work)                                                               \
+    type *name = *(work) ? *(work) : (*(work) = LD_ALLOC(sizeof(type)));                           \
+    if (!name) return LD_MEMORY
+
+typedef struct {
+    ld_chunks_t *c;
+    void *work;
+} ld_worker_t;
+
+static void *run_chunks(void *w_)
 {
-    ld_block_t *b = b_;
-    b->bad = -1;
-    b->code = b->fn(b->args, b->s0, b->n, &b->bad);
-    if (b->code && b->bad >= 0) b->bad += b->s0;
+    ld_worker_t *w = w_;
+    ld_chunks_t *c = w->c;
+    for (int k; (k = LD_TAKE(&c->next)) < c->chunks && k < LD_READ(&c->failed);) {
+        const int s0 = k * c->size, n = s0 + c->size < c->N ? c->size : c->N - s0;
+        int bad = -1;                   /* written at every sample: on this thread's stack */
+        c->code[k] = c->fn(c->args, s0, n, &w->work, &bad);
+        c->bad[k] = c->code[k] && bad >= 0 ? bad + s0 : bad;
+        if (c->code[k]) LD_LOWER(&c->failed, k);
+    }
+    free(w->work);
     return NULL;
 }
 
-static int in_blocks(ld_block_fn fn, const void *args, int N, int T, int *bad)
+/* fn over items 0 .. N-1 (samples, or the segments of a path) on T threads, in chunks of a
+ * multiple of `align` items (the lanes' group of samples, or 1) */
+static int in_blocks(ld_block_fn fn, const void *args, int N, int T, int align, int *bad)
 {
-    ld_block_t b[LD_MAX_THREADS];
     T = T < 1 ? 1 : T > LD_MAX_THREADS ? LD_MAX_THREADS : T;
     T = T > N ? (N > 0 ? N : 1) : T;
-    for (int k = 0; k < T; k++) {
-        const int s0 = (int)((long long)N * k / T), s1 = (int)((long long)N * (k + 1) / T);
-        b[k] = (ld_block_t){fn, args, s0, s1 - s0, LD_OK, -1, {0}};
-    }
+    const int want = T == 1 ? 1 : LD_CHUNKS_PER_THREAD * T;
+    const int size = N > 0 ? ((N + want - 1) / want + align - 1) / align * align : 1;
+    ld_chunks_t c = {.fn = fn, .args = args, .N = N, .size = size, .chunks = N > 0 ? (N + size - 1) / size : 0};
+    c.failed = c.chunks;
+    ld_worker_t w[LD_MAX_THREADS];
+    for (int k = 0; k < T; k++) w[k] = (ld_worker_t){&c, NULL};
 #ifdef LD_THREADS
     pthread_t th[LD_MAX_THREADS];
     int started[LD_MAX_THREADS] = {0};
-    for (int k = 1; k < T; k++) started[k] = !pthread_create(&th[k], NULL, run_block, &b[k]);
-    run_block(&b[0]);
-    for (int k = 1; k < T; k++) {
+    for (int k = 1; k < T; k++) started[k] = !pthread_create(&th[k], NULL, run_chunks, &w[k]);
+    run_chunks(&w[0]);                  /* this thread takes chunks too (all of them, if no other came) */
+    for (int k = 1; k < T; k++)
         if (started[k]) pthread_join(th[k], NULL);
-        else run_block(&b[k]);           /* no thread to be had: the block runs here */
-    }
 #else
-    for (int k = 0; k < T; k++) run_block(&b[k]);
+    run_chunks(&w[0]);
 #endif
-    for (int k = 0; k < T; k++)
-        if (b[k].code) { *bad = b[k].bad; return b[k].code; }
-    *bad = -1;
-    return LD_OK;
+    *bad = c.failed < c.chunks ? c.bad[c.failed] : -1;
+    return c.failed < c.chunks ? c.code[c.failed] : LD_OK;
 }
 
 /* --- LD_W samples at a time, in the lanes of a vector (GCC, AVX2; the sparse path) -------------------
@@ -636,19 +674,20 @@ typedef struct {
     double *qd, *ud;
 } ld_fd_args_t;
 
-static int forward_block(const void *args, int s0, int n, int *bad)
+static int forward_block(const void *args, int s0, int n, void **work, int *bad)
 {
     const ld_fd_args_t *a = args;
-    WITH_WORK(ld_fd_work_t, w, w->chain.p = a->p,
-              forward_dynamics(&w->chain, LD_FD_LANES(w), n, a->t + s0, a->q + s0 * LD_N, a->u + s0 * LD_N, a->tau + s0 * LD_K, a->ind_u,
-                               a->dep_u, a->qd + s0 * LD_N, a->ud + s0 * LD_N, bad));
+    CHUNK_WORK(ld_fd_work_t, w, work);
+    w->chain.p = a->p;
+    return forward_dynamics(&w->chain, LD_FD_LANES(w), n, a->t + s0, a->q + s0 * LD_N, a->u + s0 * LD_N,
+                            a->tau + s0 * LD_K, a->ind_u, a->dep_u, a->qd + s0 * LD_N, a->ud + s0 * LD_N, bad);
 }
 
 int ld_forward_dynamics(const double *p, int N, int threads, const double *t, const double *q, const double *u,
                         const double *tau, const int *ind_u, const int *dep_u, double *qd, double *ud, int *bad)
 {
     const ld_fd_args_t a = {p, t, q, u, tau, ind_u, dep_u, qd, ud};
-    return in_blocks(forward_block, &a, N, threads, bad);
+    return in_blocks(forward_block, &a, N, threads, 4, bad);
 }
 
 /* The 1-norm (largest column sum) of an n x n matrix. */
@@ -732,13 +771,14 @@ typedef struct {
     double growth_limit, cond_limit, *tau, *cond, *growth, *sign;
 } ld_id_args_t;
 
-static int inverse_block(const void *args, int s0, int n, int *bad)
+static int inverse_block(const void *args, int s0, int n, void **work, int *bad)
 {
     const ld_id_args_t *a = args;
-    WITH_WORK(ld_id_work_t, w, w->p = a->p,
-              inverse_dynamics(w, n, a->t + s0, a->q + s0 * LD_N, a->u + s0 * LD_N, a->ud + s0 * LD_N, a->ind_u,
-                               a->dep_u, a->growth_limit, a->cond_limit, a->tau + s0 * SZ(LD_K), a->cond + s0,
-                               a->growth + s0, a->sign + s0, bad));
+    CHUNK_WORK(ld_id_work_t, w, work);
+    w->p = a->p;
+    return inverse_dynamics(w, n, a->t + s0, a->q + s0 * LD_N, a->u + s0 * LD_N, a->ud + s0 * LD_N, a->ind_u,
+                            a->dep_u, a->growth_limit, a->cond_limit, a->tau + s0 * SZ(LD_K), a->cond + s0,
+                            a->growth + s0, a->sign + s0, bad);
 }
 
 int ld_inverse_dynamics(const double *p, int N, int threads, const double *t, const double *q, const double *u,
@@ -746,7 +786,7 @@ int ld_inverse_dynamics(const double *p, int N, int threads, const double *t, co
                         double *tau, double *cond, double *growth, double *sign, int *bad)
 {
     const ld_id_args_t a = {p, t, q, u, ud, ind_u, dep_u, growth_limit, cond_limit, tau, cond, growth, sign};
-    return in_blocks(inverse_block, &a, N, threads, bad);
+    return in_blocks(inverse_block, &a, N, threads, 4, bad);
 }
 
 /* --- inverse kinematics by continuation, then speeds and accelerations (eq. 12 and its rate) ---- */
@@ -822,24 +862,22 @@ static int inverse_kinematics(ld_ik_work_t *work, const ld_ik_args_t *a, int s0,
     return LD_OK;
 }
 
-/* Segments k0 .. k0+nk-1 that have a seeded start (a block of in_blocks): each continues from
+/* Segments k0 .. k0+nk-1 that have a seeded start (a chunk of in_blocks): each continues from
  * its first sample, already solved, to its end; its code and failing sample are kept. */
-static int ik_segments(const void *args, int k0, int nk, int *bad)
+static int ik_segments(const void *args, int k0, int nk, void **work, int *bad)
 {
     const ld_ik_args_t *a = args;
-    ld_ik_work_t *w = LD_ALLOC(sizeof(ld_ik_work_t));
-    if (!w) return LD_MEMORY;
+    CHUNK_WORK(ld_ik_work_t, w, work);
     w->chain.p = a->p;
     for (int k = k0; k < k0 + nk; k++) {
         const int s = a->start[k] + 1;
         if (!a->seeded[k] || s >= a->start[k + 1]) continue;
         int at = -1;                    /* written at every sample: on this thread's stack, not beside
-                                         * the other threads' entries of a->bad (see ld_block_t) */
+                                         * the other threads' entries of a->bad */
         predict(a, s, a->q + s * LD_N);
         a->code[k] = inverse_kinematics(w, a, s, a->start[k + 1], &at);
         a->bad[k] = at;
     }
-    free(w);
     *bad = -1;
     return LD_OK;
 }
@@ -878,7 +916,7 @@ static int inverse_path(ld_ik_work_t *w, ld_ik_args_t *a, int T, int *bad)
         if (code) break;
         a->seeded[k] = 1;
     }
-    code = in_blocks(ik_segments, a, a->S, T, bad);
+    code = in_blocks(ik_segments, a, a->S, T, 1, bad);
     if (code) return code;
     for (int k = 0; k < a->S; k++) {            /* in order: each start checked against the path before it */
         const int s = a->start[k];

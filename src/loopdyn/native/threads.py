@@ -1,8 +1,9 @@
 """How many threads a batched compiled call (inverse kinematics, inverse dynamics, the forward
 right-hand side) splits its samples over.
 
-The samples are cut into contiguous blocks, one per thread, each with its own work arrays; the
-results are bit for bit those of one thread whatever the count (``runtime.c``, ``in_blocks``).
+The samples are cut into contiguous chunks, eight a thread, which the threads take in order as
+each becomes free, each thread with its own work arrays; the results are bit for bit those of one
+thread whatever the count (``runtime.c``, ``in_blocks``).
 The count is the ``threads=`` keyword of the algorithms (:func:`takes_threads`), else ``$LOOPDYN_THREADS``, else the
 cores this process may run on; below :data:`MIN_SAMPLES` samples per thread the default uses
 fewer threads, as starting one costs more than it saves there.
