@@ -22,7 +22,7 @@
 /* --- the batched drivers over T threads --------------------------------------------------------
  * The N samples are cut into contiguous chunks (one chunk on one thread; about LD_CHUNKS_PER_THREAD
  * chunks a thread on more), which the T threads take in order as each becomes free, each thread
- * with its own work arrays per chunk.  Taken, not dealt: on a shared machine one core may run at
+ * with its own work arrays, kept from chunk to chunk.  Taken, not dealt: on a shared machine one core may run at
  * half the other's speed, or wake a millisecond late from idle (a vCPU the host had lent out),
  * and fixed halves then wait for the slower one.  A chunk stops at its first failing sample, and
  * no chunk after the lowest failed one is started, while every chunk before it was taken earlier
@@ -168,7 +168,6 @@ static int lanes_available(void)
     __builtin_cpu_init();
     return __builtin_cpu_supports("avx2");
 }
-
 
 typedef struct {
     ld_v band[SZ(LD_M * 3 * LD_M)], dinv[SZ(LD_M)], Y[SZ(LD_M * (LD_P + 1))], X[SZ(LD_M * (LD_P + 1))];
