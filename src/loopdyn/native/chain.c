@@ -113,7 +113,7 @@ LD_MAYBE_UNUSED static real R(row_scale)(const real *row)
  * checked at each (the partition is chosen at run time): any partition works, a wide band only
  * costs more (kl = ku = rows - 1 is the dense LU). */
 typedef struct {
-    const ld_pattern_t *pat;
+    int pat;                 /* the pattern's id (each unit has its own copy of the patterns) */
     int made, rows, has_ind, kl, ku, ld;
     int ind[SZ(LD_N)], dep[SZ(LD_M)];
     int slot[LD_N];          /* coordinate c: its column of Ĵ (>= 0), or -1 - j for ind[j] */
@@ -126,7 +126,7 @@ typedef struct {
 
 static int plan_fits(const ld_plan_t *P, const ld_pattern_t *pat, int rows, const int *ind, const int *dep)
 {
-    if (!P->made || P->pat != pat || P->rows != rows || P->has_ind != (ind != NULL)) return 0;
+    if (!P->made || P->pat != pat->id || P->rows != rows || P->has_ind != (ind != NULL)) return 0;
     if (memcmp(P->dep, dep, sizeof(int) * rows)) return 0;
     return !ind || !memcmp(P->ind, ind, sizeof(int) * (LD_N - rows));
 }
@@ -253,7 +253,7 @@ static void plan_make(ld_plan_t *P, const ld_pattern_t *pat, int rows, const int
 {
     const int cols = LD_N - rows + 1;
     int colptr[SZ(LD_M) + 1] = {0}, colrow[SZ(LD_NNZ)] = {0}, fill[SZ(LD_M)], best = -1, choice = 0;
-    P->pat = pat, P->rows = rows, P->has_ind = ind != NULL;
+    P->pat = pat->id, P->rows = rows, P->has_ind = ind != NULL;
     for (int c = 0; c < LD_N; c++) P->slot[c] = -1;                /* independent, ind not given */
     for (int j = 0; ind && j < LD_N - rows; j++) P->ind[j] = ind[j], P->slot[ind[j]] = -1 - j;
     for (int j = 0; j < rows; j++) P->dep[j] = dep[j];

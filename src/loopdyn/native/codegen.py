@@ -164,15 +164,17 @@ def sparse_path(model, nonzero: dict) -> bool:
     return sparse_shape(model.n, model.m, len(nonzero["J"]), len(nonzero["M"]))
 
 
-def _pattern_text(name: str, rows: int, entries: set) -> str:
-    """A matrix's pattern as C: row pointers (rows + 1) and ascending columns, row by row (CSR)."""
+def _pattern_text(name: str, rows: int, entries: set, id: int) -> str:
+    """A matrix's pattern as C: row pointers (rows + 1) and ascending columns, row by row (CSR), and
+    the matrix's number ``id`` (each unit holds a copy of the patterns at its own address: a band
+    plan made in one unit knows its pattern by that number in the other, chain.c ``plan_fits``)."""
     ptr, col = [0], []
     for i in range(rows):
         col += sorted(j for r, j in entries if r == i)
         ptr.append(len(col))
     return (f"static const int ld_{name}_ptr[{rows + 1}] = {{{', '.join(map(str, ptr))}}};\n"
             f"static const int ld_{name}_col[{max(len(col), 1)}] = {{{', '.join(map(str, col)) or '0'}}};\n"
-            f"static const ld_pattern_t ld_pattern_{name} = {{ld_{name}_ptr, ld_{name}_col}};")
+            f"static const ld_pattern_t ld_pattern_{name} = {{ld_{name}_ptr, ld_{name}_col, {id}}};")
 
 
 def _sparsity(model, stored: dict | None) -> list:
@@ -182,12 +184,12 @@ def _sparsity(model, stored: dict | None) -> list:
         if stored else None
     sparse = bool(nonzero) and sparse_path(model, nonzero)
     rows = {"J": model.m, "Phi": model.m_h, "M": model.n, "V": model.n, "Q": model.n}
-    lines = ["typedef struct { const int *ptr, *col; } ld_pattern_t;   /* a matrix's nonzeros, CSR */",
+    lines = ["typedef struct { const int *ptr, *col; int id; } ld_pattern_t;   /* a matrix's nonzeros, CSR; id: which */",
              f"#define LD_SPARSE {int(sparse)}", "#if LD_SPARSE",
              "#define LD_CLEAR(o, zero, size) ((void)(o))", "#define LD_ALLOC(size) calloc(1, size)",
              "#define LD_PATTERN(name) (&ld_pattern_##name)"]
     if nonzero:
-        lines += [_pattern_text(name, rows[name], nonzero[name]) for name in _PATTERNS]
+        lines += [_pattern_text(name, rows[name], nonzero[name], k) for k, name in enumerate(_PATTERNS)]
         nnz = max(len(nonzero["J"]), len(nonzero["Phi"]))
         lines.append(f"#define LD_NNZ {nnz}   /* J's or Φ's nonzeros, the more */")
     lines += ["#else", "#define LD_CLEAR memset", "#define LD_ALLOC(size) malloc(size)",
@@ -272,8 +274,12 @@ def runtime_unit(n: int, m: int, m_h: int, k: int, sparsity: list | None = None)
 
 def has_lanes(source: str) -> bool:
     """Whether ``source`` has a unit 3, the lanes of ``runtime.c`` (the sparse path; an empty
-    object where the compiler builds no lanes)."""
-    return re.search("^" + _SPARSE + "$", source, re.M) is not None
+    object where the compiler builds no lanes).  A source generated before there was a unit 3
+    (a model pickled by an older loopdyn) has no unit-3 guards, and builds as two units."""
+    return re.search("^" + _SPARSE + "$", source, re.M) is not None and _UNIT3_GUARD in source
+
+
+_UNIT3_GUARD = "#if LD_UNIT != 3"
 
 
 def runtime_of(source: str):
@@ -285,7 +291,7 @@ def runtime_of(source: str):
         return None
     sparsity = None
     if re.search("^" + _SPARSE + "$", source, re.M):
-        block = re.search(r"^typedef struct \{ const int \*ptr, \*col; \} ld_pattern_t;.*?^#endif$", source, re.M | re.S)
+        block = re.search(r"^typedef struct \{ const int \*ptr, \*col; int id; \} ld_pattern_t;.*?^#endif$", source, re.M | re.S)
         sparsity = block.group(0).split("\n") if block else None
         if sparsity is None:
             return None

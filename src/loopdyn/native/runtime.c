@@ -95,6 +95,7 @@ static int in_blocks(ld_block_fn fn, const void *args, int N, int T, int align, 
     const int size = N > 0 ? ((N + want - 1) / want + align - 1) / align * align : 1;
     ld_chunks_t c = {.fn = fn, .args = args, .N = N, .size = size, .chunks = N > 0 ? (N + size - 1) / size : 0};
     c.failed = c.chunks;
+    T = T > c.chunks ? (c.chunks > 0 ? c.chunks : 1) : T;      /* no thread without a chunk to take */
     ld_worker_t w[LD_MAX_THREADS];
     for (int k = 0; k < T; k++) w[k] = (ld_worker_t){&c, NULL};
 #ifdef LD_THREADS
