@@ -155,8 +155,10 @@ def loopdyn_figures(mech, samples):
 
 def single_call_figures(model, lib, q, u, ind, dep, tau, N=10_000):
     """One evaluation called from Python (``Library.single``, the C extension module) against the
-    same evaluation per state of a batched call of ``N`` states on one thread: the call's overhead
-    [µs] is the difference.  ``call``: the single RHS call, for the comparisons below."""
+    same evaluation per state of a batched call of ``N`` states on one thread, one sample at a time
+    as the single call runs it (``$LOOPDYN_LANES=0``: the batch's four samples in vector lanes are
+    another evaluation): the call's overhead [µs] is the difference.  ``call``: the single RHS
+    call, for the comparisons below."""
     single = lib.single(ind, dep)
     T, Q, U = np.zeros(N), np.tile(q, (N, 1)), np.tile(u, (N, 1))
     qd, ud = single.forward_dynamics(0.0, q, u, tau)
@@ -166,15 +168,25 @@ def single_call_figures(model, lib, q, u, ind, dep, tau, N=10_000):
     def calls(f, ud_or_tau):
         for _ in range(N):
             f(0.0, q, u, ud_or_tau)
-    batch, call = interleaved([lambda: lib.forward_dynamics(T, Q, U, tau, ind, dep, threads=1),
+    batch, call = interleaved([lambda: _one_at_a_time(lib.forward_dynamics, T, Q, U, tau, ind, dep, threads=1),
                                lambda: calls(fd, tau)], 5)
     fig.update(rhs_batch1_us=batch / N * 1e6, rhs_call_us=call / N * 1e6, rhs_overhead_us=(call - batch) / N * 1e6)
     if model.k == model.n - model.m:
         UD = np.tile(ud, (N, 1))
-        batch, call = interleaved([lambda: lib.inverse_dynamics(T, Q, U, UD, ind, dep, 1e6, threads=1),
+        batch, call = interleaved([lambda: _one_at_a_time(lib.inverse_dynamics, T, Q, U, UD, ind, dep, 1e6, threads=1),
                                    lambda: calls(inv, ud)], 5)
         fig.update(id_batch1_us=batch / N * 1e6, id_call_us=call / N * 1e6, id_overhead_us=(call - batch) / N * 1e6)
     return fig
+
+
+def _one_at_a_time(call, *args, **kwargs):
+    """``call`` with the compiled runtime's vector lanes off (``$LOOPDYN_LANES=0``)."""
+    saved = os.environ.get("LOOPDYN_LANES")
+    os.environ["LOOPDYN_LANES"] = "0"
+    try:
+        return call(*args, **kwargs)
+    finally:
+        os.environ.pop("LOOPDYN_LANES") if saved is None else os.environ.update(LOOPDYN_LANES=saved)
 
 
 def simulate_loopdyn(model, q, u, tau=None):
@@ -484,7 +496,7 @@ def table(results, rows):
         idc = (f"; ID {fig['id_call_us']:.2f} - {fig['id_batch1_us']:.2f} = {fig['id_overhead_us']:.2f} µs"
                if "id_call_us" in fig else "")
         lines.append(f"{'':12s} {'  call overhead':16s} one state per call from Python ({fig['call_kind']}) minus per "
-                     f"state of 10,000 on one thread: RHS {fig['rhs_call_us']:.2f} - {fig['rhs_batch1_us']:.2f} = "
+                     f"state of 10,000 on one thread without lanes: RHS {fig['rhs_call_us']:.2f} - {fig['rhs_batch1_us']:.2f} = "
                      f"{fig['rhs_overhead_us']:.2f} µs{idc}")
         lines.append(f"{'':12s} {'  cold path':16s} derive {fig['derive_s']:.2f} s + compile {fig['compile_s']:.2f} s "
                      f"+ C build {fig['c_build_s']:.2f} s = {fig['cold_s']:.2f} s (empty cache)")

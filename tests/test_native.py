@@ -82,10 +82,11 @@ def _one_at_a_time(lib, t, q, u, ud, ind, dep, limit):
     return [np.concatenate([o[k] for o in out]) for k in (1, 2, 4, 5)], first
 
 
-def test_inverse_dynamics_in_lanes_is_the_one_sample_code_bit_for_bit(rss):
+def test_inverse_dynamics_in_lanes_is_the_one_sample_code_bit_for_bit(rss, monkeypatch):
     """On the sparse path (the 2RSS+PPaP) batches of four samples share vector lanes: the outputs
     must be those of one sample at a time to the bit, and a failure in a group must come out as
-    the one-sample code reports it (the first failing sample, its code)."""
+    the one-sample code reports it (the first failing sample, its code).  ``$LOOPDYN_LANES=0``
+    turns the lanes off: the same bytes, one sample at a time."""
     mech, model = rss
     traj = ld.Trajectory.from_spec(mech.trajectories["reference"], mech.t)
     t = np.linspace(0, 1, 1003)                     # not a multiple of four: the last ones alone
@@ -95,11 +96,15 @@ def test_inverse_dynamics_in_lanes_is_the_one_sample_code_bit_for_bit(rss):
     dep = complement(model.n, ind)
     ref, first = _one_at_a_time(lib, t, kin.q, kin.u, kin.ud, ind, dep, 1e6)
     assert first is None
-    for threads in (1, 2):
+    for threads, lanes in ((1, None), (2, None), (1, "0")):
+        if lanes is not None:
+            monkeypatch.setenv("LOOPDYN_LANES", lanes)
+            assert lib.lib.ld_lanes() == 1
         code, tau, cond, bad, growth, sign = lib.inverse_dynamics(t, kin.q, kin.u, kin.ud, ind, dep, 1e6, threads=threads)
         assert code == "ok" and bad == -1
         for a, b in zip((tau, cond, growth, sign), ref):
             assert a.tobytes() == b.tobytes()
+    monkeypatch.delenv("LOOPDYN_LANES")
     ud = kin.ud.copy()
     ud[402, 3] = np.nan                             # inside a group of four: a non-finite τ there
     limit = float(np.median(np.maximum(ref[1], ref[2])))    # ... or a limit half the samples pass

@@ -163,9 +163,12 @@ typedef long long ld_vm __attribute__((vector_size(8 * LD_W), aligned(8)));
 #define LD_LANE_ENTRY LD_LANE_CODE static
 #endif
 
-/* whether this processor has AVX2 (GCC's record of it, filled once) */
+/* whether this processor has AVX2 (GCC's record of it, filled once) and the lanes are not turned
+ * off ($LOOPDYN_LANES=0: every sample one at a time, the same numbers; read at each batch) */
 static int lanes_available(void)
 {
+    const char *off = getenv("LOOPDYN_LANES");
+    if (off && off[0] == '0' && !off[1]) return 0;
     __builtin_cpu_init();
     return __builtin_cpu_supports("avx2");
 }
