@@ -1292,8 +1292,9 @@ double ld_residual(const double *p, int N, const double *t, const double *q)
     return most;
 }
 
-/* the samples the batched drivers take at a time here (LD_W where the lanes are built and the
- * processor has AVX2, else 1): for the tests, which hold the lanes to the one-sample code */
+/* the samples the batched drivers take at a time here (LD_W where the lanes are built, the
+ * processor has AVX2 and $LOOPDYN_LANES is not 0, else 1): for the tests, which hold the lanes to
+ * the one-sample code */
 int ld_lanes(void)
 {
 #ifdef LD_LANES
