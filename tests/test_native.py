@@ -670,6 +670,29 @@ def _live_code(obj) -> list:
     return sorted(out, key=lambda x: x[0])             # stable: each function's order kept
 
 
+def test_a_source_from_before_unit_3_builds_as_two_units(rss, tmp_path):
+    """A sparse source generated before the lanes had a unit of their own (a model pickled by an
+    older loopdyn: its runtime has no unit-3 guards, unit 2 holds the lanes) is built as two
+    units, not given a unit 3 that would define everything again; it computes the same bytes."""
+    from loopdyn.native import codegen, library
+    _, model = rss
+    old = model.c_source
+    for guard in ("#if LD_UNIT >= 2\n", "#if LD_UNIT != 2\n", "#if LD_UNIT != 3 "):
+        assert old.count(guard) == 1
+    old = old.replace("#if LD_UNIT >= 2\n", "#if 0\n").replace("#if LD_UNIT != 2\n", "#if 1\n")
+    old = old.replace("#if LD_UNIT != 3 ", "#if 1 ")
+    digest = codegen.runtime_of.__globals__["_digest"](codegen.runtime_of(model.c_source))
+    old = old.replace(digest, "0" * len(digest))            # its runtime text, not today's
+    assert codegen.has_lanes(model.c_source) and not codegen.has_lanes(old) and codegen.runtime_of(old) is None
+    lib = library.Library(model, build(old, tmp_path)).bind(model._p)
+    assert not list(tmp_path.glob("*.o"))                   # its own two units: nothing cached
+    ind, states = _random_states(model, 8)
+    q, u, tau = (np.array([s[k] for s in states]) for k in range(3))
+    dep, t = complement(model.n, ind), np.zeros(len(q))
+    got, want = (x.forward_dynamics(t, q, u, tau, ind, dep) for x in (lib, native(model)))
+    assert got[0] == want[0] == "ok" and got[2].tobytes() == want[2].tobytes()
+
+
 def test_the_runtime_unit_is_the_models_own_unit_2(rss, tmp_path):
     """Units 2 and 3 compiled from the runtime text of the dimensions are, instruction for
     instruction, those units compiled from the model's own source (its stand-ins of the groups
