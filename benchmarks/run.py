@@ -25,6 +25,7 @@ import tempfile
 import time
 import warnings
 from pathlib import Path
+from unittest import mock
 
 # NumPy's OpenBLAS workers spin for a while after a large product, on the cores loopdyn's threads
 # need: the thread figures measure loopdyn's own (README, "Native code")
@@ -112,9 +113,8 @@ class _Phases:
 def build_times(mech):
     """``(model, library, figures)``: derive, compile and the C build on an empty cache (each, and
     the three together: the cold path), and the load of both from the cache (median of 3)."""
-    saved = os.environ.get("LOOPDYN_CACHE")
-    with tempfile.TemporaryDirectory() as tmp:
-        os.environ["LOOPDYN_CACHE"] = tmp           # a cold cache, native library included
+    # a cold cache, native library included
+    with tempfile.TemporaryDirectory() as tmp, mock.patch.dict(os.environ, LOOPDYN_CACHE=tmp):
         t0 = time.perf_counter()
         with _Phases() as phases:
             model, _ = cached_model(mech, directory=tmp)
@@ -127,7 +127,6 @@ def build_times(mech):
             assert hit
             return native(m)
         t_cached = median_time(cached, 3)
-    os.environ.pop("LOOPDYN_CACHE") if saved is None else os.environ.update(LOOPDYN_CACHE=saved)
     return model, lib, dict(derive_compile_s=t1 - t0, derive_s=phases.times["derive"],
                             compile_s=phases.times["compile"], c_build_s=t2 - t1, cold_s=t2 - t0, cached_s=t_cached)
 
@@ -181,12 +180,8 @@ def single_call_figures(model, lib, q, u, ind, dep, tau, N=10_000):
 
 def _one_at_a_time(call, *args, **kwargs):
     """``call`` with the compiled runtime's vector lanes off (``$LOOPDYN_LANES=0``)."""
-    saved = os.environ.get("LOOPDYN_LANES")
-    os.environ["LOOPDYN_LANES"] = "0"
-    try:
+    with mock.patch.dict(os.environ, LOOPDYN_LANES="0"):
         return call(*args, **kwargs)
-    finally:
-        os.environ.pop("LOOPDYN_LANES") if saved is None else os.environ.update(LOOPDYN_LANES=saved)
 
 
 def simulate_loopdyn(model, q, u, tau=None):

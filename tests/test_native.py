@@ -131,12 +131,7 @@ def test_forward_dynamics_in_lanes_is_the_one_sample_code_bit_for_bit(rss):
     tau = rng.normal(size=(len(t), model.k))
     one = (np.zeros(len(t)), np.tile(kin.q[7], (len(t), 1)), np.tile(kin.u[7], (len(t), 1)))
     for T, Q, U in ((t, kin.q, kin.u), one):
-        single = [lib.forward_dynamics(T[i:i + 1], Q[i:i + 1], U[i:i + 1], tau[i:i + 1], ind, dep) for i in range(len(t))]
-        for threads in (1, 2):
-            code, qd, ud, bad = lib.forward_dynamics(T, Q, U, tau, ind, dep, threads=threads)
-            assert code == "ok" and bad == -1
-            assert qd.tobytes() == np.vstack([x[1] for x in single]).tobytes()
-            assert ud.tobytes() == np.vstack([x[2] for x in single]).tobytes()
+        assert _lanes_agree(lib, lambda *a, **k: lib.forward_dynamics(*a, ind, dep, **k), (T, Q, U, tau)) == len(t)
     U = kin.u.copy()
     U[201, 4] = np.nan
     assert lib.forward_dynamics(t, kin.q, U, tau, ind, dep, threads=1)[::3] == ("singular", 201)

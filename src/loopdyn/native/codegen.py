@@ -272,14 +272,18 @@ def runtime_unit(n: int, m: int, m_h: int, k: int, sparsity: list | None = None)
     return _source("the runtime", (n, m, m_h, k), lines, {g: _stub(g) for g in _GROUPS})
 
 
+def _sparse_source(source: str) -> bool:
+    return re.search("^" + _SPARSE + "$", source, re.M) is not None
+
+
+_UNIT3_GUARD = "#if LD_UNIT != 3"
+
+
 def has_lanes(source: str) -> bool:
     """Whether ``source`` has a unit 3, the lanes of ``runtime.c`` (the sparse path; an empty
     object where the compiler builds no lanes).  A source generated before there was a unit 3
     (a model pickled by an older loopdyn) has no unit-3 guards, and builds as two units."""
-    return re.search("^" + _SPARSE + "$", source, re.M) is not None and _UNIT3_GUARD in source
-
-
-_UNIT3_GUARD = "#if LD_UNIT != 3"
+    return _sparse_source(source) and _UNIT3_GUARD in source
 
 
 def runtime_of(source: str):
@@ -290,7 +294,7 @@ def runtime_of(source: str):
     if not (found and digest):
         return None
     sparsity = None
-    if re.search("^" + _SPARSE + "$", source, re.M):
+    if _sparse_source(source):
         block = re.search(r"^typedef struct \{ const int \*ptr, \*col; int id; \} ld_pattern_t;.*?^#endif$", source, re.M | re.S)
         sparsity = block.group(0).split("\n") if block else None
         if sparsity is None:

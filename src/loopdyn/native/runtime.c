@@ -90,7 +90,6 @@ static void *run_chunks(void *w_)
 static int in_blocks(ld_block_fn fn, const void *args, int N, int T, int align, int *bad)
 {
     T = T < 1 ? 1 : T > LD_MAX_THREADS ? LD_MAX_THREADS : T;
-    T = T > N ? (N > 0 ? N : 1) : T;
     const int want = T == 1 ? 1 : LD_CHUNKS_PER_THREAD * T;
     const int size = N > 0 ? ((N + want - 1) / want + align - 1) / align * align : 1;
     ld_chunks_t c = {.fn = fn, .args = args, .N = N, .size = size, .chunks = N > 0 ? (N + size - 1) / size : 0};
@@ -238,6 +237,26 @@ typedef struct {
 
 /* --- the lanes' code ------------------------------------------------------------------------------ */
 #ifdef LD_LANES
+/* Samples s .. s + LD_W - 1 of forward_dynamics() or inverse_dynamics() (their arguments) in the
+ * lanes: LD_OK with their outputs written, or not (a lane off the usual way; nothing written then
+ * that the one-sample code does not write again).  Defined in unit 3 (or the single unit). */
+LD_LANE_ENTRY int lanes_forward(ld_work_t *w, ld_lanes_t *L, int s, const double *t, const double *q,
+                                const double *u, const double *tau, const int *ind_u, const int *dep_u,
+                                double *qd, double *ud);
+#if LD_ID_LANES
+LD_LANE_ENTRY int lanes_inverse(ld_id_work_t *w, ld_lanes_t *L, int s, const double *t, const double *q,
+                                const double *u, const double *ud, const int *ind_u, const int *dep_u,
+                                double growth_limit, double cond_limit, double *tau, double *cond,
+                                double *growth_out, double *sign_out);
+#endif
+
+/* where a batch of N samples goes through the lanes: a group of LD_W fits, and lanes_available()
+ * (asked only then: the one-state entries never pay for its getenv) */
+static int lanes_for(int N)
+{
+    return N >= LD_W && lanes_available();
+}
+
 #if LD_UNIT != 2
 LD_LANE_CODE static inline int v_any(ld_vm m)
 {
@@ -473,10 +492,9 @@ LD_LANE_CODE static void lanes_null_solve(ld_lanes_t *L, const ld_plan_t *P, con
     }
 }
 
-/* Samples s .. s + LD_W - 1 of forward_dynamics() in the lanes (accelerations_null() with B made
- * there, and its refinement where B's growth passes LD_REFINE_ABOVE, lane by lane: a lane that
- * stops keeps its u̇ while the others go on): LD_OK with q̇ and u̇ written, or not (a lane off the
- * usual way). */
+/* forward_dynamics() in the lanes: accelerations_null() with B made there, and its refinement where
+ * B's growth passes LD_REFINE_ABOVE, lane by lane (a lane that stops keeps its u̇ while the others
+ * go on) */
 LD_LANE_ENTRY int lanes_forward(ld_work_t *w, ld_lanes_t *L, int s, const double *t, const double *q,
                                 const double *u, const double *tau, const int *ind_u, const int *dep_u,
                                 double *qd, double *ud)
@@ -561,8 +579,6 @@ LD_LANE_ENTRY int lanes_forward(ld_work_t *w, ld_lanes_t *L, int s, const double
 #if LD_ID_LANES
 LD_LANE_CODE static inline ld_v lanes_adjugate_norm1(const ld_v *A) LD_ADJUGATE_NORM1(ld_v, A, V_ABS, V_MAX)
 
-/* Samples s .. s + LD_W - 1 of inverse_dynamics() (its arguments) in the lanes: LD_OK with their
- * outputs written, or not (then nothing written that the one-sample code does not write again). */
 LD_LANE_ENTRY int lanes_inverse(ld_id_work_t *w, ld_lanes_t *L, int s, const double *t, const double *q,
                                 const double *u, const double *ud, const int *ind_u, const int *dep_u,
                                 double growth_limit, double cond_limit, double *tau, double *cond,
@@ -633,16 +649,6 @@ LD_LANE_ENTRY int lanes_inverse(ld_id_work_t *w, ld_lanes_t *L, int s, const dou
     return LD_OK;
 }
 #endif
-#else
-LD_LANE_ENTRY int lanes_forward(ld_work_t *w, ld_lanes_t *L, int s, const double *t, const double *q,
-                                const double *u, const double *tau, const int *ind_u, const int *dep_u,
-                                double *qd, double *ud);
-#if LD_ID_LANES
-LD_LANE_ENTRY int lanes_inverse(ld_id_work_t *w, ld_lanes_t *L, int s, const double *t, const double *q,
-                                const double *u, const double *ud, const int *ind_u, const int *dep_u,
-                                double growth_limit, double cond_limit, double *tau, double *cond,
-                                double *growth_out, double *sign_out);
-#endif
 #endif
 #endif
 
@@ -653,7 +659,7 @@ static int forward_dynamics(ld_work_t *w, void *lanes_work, int N, const double 
                             const double *tau, const int *ind_u, const int *dep_u, double *qd, double *ud, int *bad)
 {
 #ifdef LD_LANES
-    ld_lanes_t *lanes = lanes_work && lanes_available() ? lanes_work : NULL;      /* NULL: one sample at a time */
+    ld_lanes_t *lanes = lanes_work && lanes_for(N) ? lanes_work : NULL;      /* NULL: one sample at a time */
     int wait = 0;
 #else
     (void)lanes_work;
@@ -731,7 +737,7 @@ static int inverse_dynamics(ld_id_work_t *w, int N, const double *t, const doubl
     int *piv = w->piv;
     if (LD_K != LD_P) return LD_FAILED;
 #if LD_ID_LANES
-    const int lanes = lanes_available();
+    const int lanes = lanes_for(N);
     int wait = 0;
 #endif
     for (int s = 0; s < N; s++) {
