@@ -5,12 +5,14 @@
 For the 2RSS+PPaP (with friction, as in ``run.py``'s peer table) and the five-bar: inverse
 dynamics through ``ld.inverse_dynamics``, the IK + ID pipeline from the end-effector motion, the
 compiled right-hand side batched (one state repeated, and along the motion), 1 s of simulation
-(called three times in a row, its first call apart; and the part of it in the compiled loop,
-the rest being Python), the ID and the RHS on two
-threads, and Pinocchio in C++ on the same samples when built (``pin_cpp/driver.py``). Every route runs in turn, ``--rounds`` times, and each figure is the
-least of its rounds: on a machine shared with others (or whose speed changes by itself) the
-least is what both the route and its peer reach, so the ratios compare like with like. One
-thread unless said. Prints one table; asserts nothing about time.
+(its first call apart; and the part of it in the compiled loop, the rest being Python), the ID
+and the RHS on two threads, and Pinocchio in C++ on the same samples when built
+(``pin_cpp/driver.py``). Every route runs in turn, three calls in a row, ``--rounds`` times, and
+each figure is the least of its calls: on a machine shared with others (or whose speed changes
+by itself) the least is what both the route and its peer reach, so the ratios compare like with
+like. The thread ratios are given twice: from the least of each route, and as the median of
+pairs of calls back to back. One thread unless said. Prints one table; asserts nothing about
+time.
 """
 from __future__ import annotations
 
@@ -86,51 +88,72 @@ def _timed(call):
     return timed
 
 
-# The simulation runs SIM_CALLS times in a row each round, as run.py's median of consecutive calls
-# (and timeit) would; its first call, right after the 10,000-sample batches have emptied the
-# caches, is a row of its own (its Python takes 0.3-0.5 ms longer)
-SIM_CALLS = 3
+# Every route runs CALLS times in a row each round, as run.py's median of consecutive calls (and
+# timeit) would: a single call a round measured the machine's state left by the route before it
+# (on this machine kind a vCPU that idled, or whose speed the host changed, as often as the route:
+# the 2RSS+PPaP's ID 0.36 µs in one call a round where three in a row reached 0.30).  The
+# simulation's first call, right after the 10,000-sample batches have emptied the caches, is a
+# row of its own (its Python takes 0.3-0.5 ms longer)
+CALLS = 3
 FIRST = {"1 s of simulation": "1 s of simulation, first call after the batches"}
+# The thread ratios also from pairs of calls back to back, one thread then two or the other way
+# round in turn: the two routes' least may come from minutes apart, when the host ran the vCPUs
+# at other speeds (both vCPUs 0.55-0.60 µs per ID sample at one moment, 0.30 at another)
+PAIRS = {"ID": ("ID", "ID, 2 threads"), "RHS": ("RHS, the motion", "RHS, 2 threads")}
+
+
+def _time(fn, n) -> float:
+    SPENT[0] = 0.0
+    t0 = time.perf_counter()
+    fn()
+    return (time.perf_counter() - t0) / n * 1e6
 
 
 def measure(name, samples, rounds) -> dict:
-    """The least over ``rounds`` of each route [µs per sample; ms for the simulation]."""
+    """The least over ``rounds`` of each route [µs per sample; ms for the simulation], and the
+    median over the rounds of each thread ratio of a pair of calls back to back (``"pairs"``)."""
     out, peer = routes(name, samples)
-    best = {}
-    for _ in range(rounds):
+    best, pairs = {}, {key: [] for key in PAIRS}
+    for r in range(rounds):
         for key, (fn, n) in out.items():
-            for call in range(SIM_CALLS if key == "1 s of simulation" else 1):
-                SPENT[0] = 0.0
-                t0 = time.perf_counter()
-                fn()
-                took = (time.perf_counter() - t0) / n * 1e6
+            for call in range(CALLS):
+                took = _time(fn, n)
                 label = key if call else FIRST.get(key, key)
                 best[label] = min(best.get(label, np.inf), took)
                 if key == "1 s of simulation":
                     loop = "1 s of simulation, its compiled loop"
                     best[loop] = min(best.get(loop, np.inf), SPENT[0] / n * 1e6)
+        for key, routes_ in PAIRS.items():
+            order = routes_ if r % 2 else routes_[::-1]
+            took = {k: _time(*out[k]) for k in order}
+            pairs[key].append(took[routes_[0]] / took[routes_[1]])
         if peer is not None:
             cpp = peer()
             for key, label in (("id_us", "Pinocchio C++ ID"), ("kkt_us", "Pinocchio C++ KKT"),
                                ("cd_us", "Pinocchio C++ constraintDynamics")):
                 best[label] = min(best.get(label, np.inf), cpp[key])
+    best["pairs"] = {key: float(np.median(v)) for key, v in pairs.items()}
     return best
 
 
 def table(figures) -> str:
     names = list(figures)
-    keys = list(dict.fromkeys(k for f in figures.values() for k in f))
+    keys = list(dict.fromkeys(k for f in figures.values() for k in f if k != "pairs"))
     unit = {k: " [ms]" if k.startswith("1 s of simulation") else " [µs]" for k in keys}
     ratios = [("ID / Pinocchio C++ ID", "Pinocchio C++ ID", "ID"),
               ("FD: Pinocchio C++ KKT / RHS", "Pinocchio C++ KKT", "RHS, the motion"),
               ("FD: constraintDynamics / RHS", "Pinocchio C++ constraintDynamics", "RHS, the motion"),
               ("ID: 1 / 2 threads", "ID", "ID, 2 threads"), ("RHS: 1 / 2 threads", "RHS, the motion", "RHS, 2 threads")]
-    width = max(map(len, [k + unit[k] for k in keys] + [r[0] for r in ratios])) + 2
+    paired = {key: f"{key}: 1 / 2 threads, back to back (median)" for key in PAIRS}
+    width = max(map(len, [k + unit[k] for k in keys] + [r[0] for r in ratios] + list(paired.values()))) + 2
     lines = ["figure".ljust(width) + "".join(f"{n:>20}" for n in names)]
     for key in keys:
         lines.append((key + unit[key]).ljust(width) + "".join(f"{figures[n].get(key, np.nan):>20.3f}" for n in names))
     for label, num, den in ratios:
         row = [figures[n].get(num, np.nan) / figures[n].get(den, np.nan) for n in names]
+        lines.append(label.ljust(width) + "".join(f"{x:>19.2f}x" for x in row))
+    for key, label in paired.items():
+        row = [figures[n]["pairs"][key] for n in names]
         lines.append(label.ljust(width) + "".join(f"{x:>19.2f}x" for x in row))
     return "\n".join(lines)
 
