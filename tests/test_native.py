@@ -181,7 +181,7 @@ LD_LANE_CODE static void probe_lanes(const double *A, const double *b, const dou
     const ld_vm m = lanes_lu(Av, piv);
     lanes_lu_solve(Av, piv, bv);
     ld_v g;
-    const ld_vm mX = lanes_eliminate(&L, &F->plan, LD_PATTERN(J), J, &g);
+    const ld_vm mX = lanes_eliminate(&L, &F->plan, LD_PATTERN(J), J, NULL, &g);
     for (int l = 0; l < LD_W; l++) {
         bad[l] = m[l], bad_X[l] = mX[l];
         for (int i = 0; i < LD_P; i++) x[l * LD_P + i] = bv[i][l];

@@ -65,32 +65,99 @@ _PRECISION_HELPERS = """static inline real R(ld_sign_)(real x) { return x > 0 ? 
 static inline real R(ld_heaviside_)(real x, real h0) { return x > 0 ? 1 : x < 0 ? 0 : x == 0 ? h0 : x; }"""
 
 
-def c_function(name: str, g, args: dict) -> str:
-    """One group (a :class:`loopdyn.compile._Reduced`, printed in the subset shared by Python
-    and C) as a C function."""
+def _kept(g) -> tuple:
+    """A group's outputs ``(k, flat index, text)`` and the common subexpressions ``(symbol,
+    text)`` they read, in the order of definition."""
     stores = []
     for (k, idx), e in zip(g.where, g.reduced):
         shape = g.shapes[k]
-        flat = int(np.ravel_multi_index(tuple(int(i) for i in idx), shape)) if shape else 0
-        stores.append(f"    o{k}[{flat}] = {e};")
-    # only what the outputs read is computed or unpacked, and every argument is marked used, so
-    # the source compiles under -Wall -Wextra -Werror (the exported library, loopdyn.io.export_c)
-    used, repl = _symbols("\n".join(stores)), []
+        stores.append((k, int(np.ravel_multi_index(tuple(int(i) for i in idx), shape)) if shape else 0, e))
+    used, repl = _symbols("\n".join(e for _, _, e in stores)), []
     for sym, e in reversed(g.repl):
         if sym in used:
-            repl.append(f"    const real {sym} = {e};")
+            repl.append((sym, e))
             used |= _symbols(e)
+    return stores, repl[::-1]
+
+
+def c_function(name: str, g, args: dict) -> str:
+    """One group (a :class:`loopdyn.compile._Reduced`, printed in the subset shared by Python
+    and C) as a C function."""
+    stores, repl = _kept(g)
+    # only what the outputs read is computed or unpacked, and every argument is marked used, so
+    # the source compiles under -Wall -Wextra -Werror (the exported library, loopdyn.io.export_c)
+    used = _symbols("\n".join([e for *_, e in stores] + [e for _, e in repl]))
     # a matrix is cleared through LD_CLEAR: on the sparse path (c_source) its zeros are written
     # once, when the work arrays are allocated, and each evaluation writes its nonzeros only
-    clear = ["LD_CLEAR" if len(shape) == 2 else "memset" for shape in g.shapes]
-    body = [f"    {clear[k]}(o{k}, 0, {int(np.prod(shape, dtype=int))} * sizeof(real));"
-            for k, shape in enumerate(g.shapes)] + repl[::-1] + stores
+    body = _clear(g, "real") + [f"    const real {sym} = {e};" for sym, e in repl]
+    body += [f"    o{k}[{flat}] = {e};" for k, flat, e in stores]
     lines = [_declaration(name, args, len(g.shapes)), "{"]
     lines += [f"    (void){arg};" for arg in args]
     for arg, syms in args.items():
         lines += [f"    const real {s} = {'t' if arg == 't' else f'{arg}[{i}]'};"
                   for i, s in enumerate(syms) if str(s) in used]
     return "\n".join(lines + body + ["}", ""])
+
+
+def _clear(g, real: str) -> list:
+    """The lines that zero a group's outputs of type ``real`` (matrices through LD_CLEAR)."""
+    return [f"    {'LD_CLEAR' if len(shape) == 2 else 'memset'}(o{k}, 0, {int(np.prod(shape, dtype=int))} * sizeof({real}));"
+            for k, shape in enumerate(g.shapes)]
+
+
+# The inverse dynamics' group in the lanes of a vector (runtime.c, lanes_inverse): the group's
+# expressions on LD_W samples at once, so the same operations in the same order lane by lane,
+# the one-sample group's results bit for bit; the sines and cosines of the coordinates from libm
+# lane by lane before the arithmetic (a call inside it would spill every vector it holds).  It
+# returns 0 where the group calls another function than these (a stub: the lanes then call the
+# one-sample group sample by sample).
+_LANES_ID = ("LD_LANE_CODE LD_LINK int ld_dynamics_id_v(const double *const *q, const double *const *u, "
+             "const double *t, const double *p, ld_v *o0, ld_v *o1, ld_v *o2, ld_v *o3)")
+_LANE_CALLS = {"sin", "cos", "sqrt"}
+_ANGLE = re.compile(r"\b(sin|cos)\((_\w+)\)")
+_CALL = re.compile(r"\b([A-Za-z_]\w*)\(")
+
+
+def lanes_function(g, args: dict) -> str:
+    """``ld_dynamics_id_v`` of the inverse dynamics' group ``g`` (see :data:`_LANES_ID`)."""
+    stores, repl = _kept(g)
+    texts = [e for *_, e in stores] + [e for _, e in repl]
+    if {c for text in texts for c in _CALL.findall(text)} - _LANE_CALLS or set(args) != set("qutp"):
+        return "\n".join([_LANES_ID, "{", *(f"    (void){a};" for a in ("q", "u", "t", "p", "o0", "o1", "o2", "o3")),
+                          "    return 0;", "}", ""])
+    # the angles: the coordinates, and the subexpressions of coordinates alone (q3 - q5), whose
+    # sines and cosines the group reads, each as one sample's C text of q[l]
+    index = {str(sym): i for i, sym in enumerate(args["q"])}
+    of_q = {sym: re.sub(r"\b_\w+\b", lambda m: f"q[l][{index[m.group(0)]}]", e)
+            for sym, e in repl if _symbols(e) <= set(index)}
+    of_q |= {name: f"q[l][{i}]" for name, i in index.items()}
+    angles = sorted({m.group(2) for text in texts for m in _ANGLE.finditer(text) if m.group(2) in of_q},
+                    key=lambda a: (a not in index, index.get(a, 0), a))
+    at = {a: j for j, a in enumerate(angles)}
+
+    def vector(text):
+        """The text on vectors: sines and cosines of the angles read from s, other calls lane by lane."""
+        def read(m):
+            j = at.get(m.group(2))
+            return m.group(0) if j is None else f"s[{j + (len(angles) if m.group(1) == 'cos' else 0)}]"
+        if not _symbols(text):                  # a constant, the same in every lane
+            return f"V_SPLAT({text})"
+        return _CALL.sub(lambda m: f"V_MAP({m.group(1)}, ", _ANGLE.sub(read, text))
+    lines = [_LANES_ID, "{", *(f"    (void){a};" for a in ("q", "u", "t", "p"))]
+    if angles:
+        n = len(angles)
+        lines += [f"    double tr[{2 * n}][LD_W];", f"    ld_v s[{2 * n}];", "    for (int l = 0; l < LD_W; l++) {"]
+        for j, a in enumerate(angles):
+            lines += [f"        const double a{j} = {of_q[a]};", f"        tr[{j}][l] = sin(a{j}), tr[{n + j}][l] = cos(a{j});"]
+        lines += ["    }", "    memcpy(s, tr, sizeof tr);"]
+    used = _symbols("\n".join(vector(text) for text in texts))
+    unpack = {"q": "V_GATHER(q, {i})", "u": "V_GATHER(u, {i})", "t": "((ld_v){{t[0], t[1], t[2], t[3]}})",
+              "p": "V_SPLAT(p[{i}])"}
+    for arg, syms in args.items():
+        lines += [f"    const ld_v {sym} = {unpack[arg].format(i=i)};" for i, sym in enumerate(syms) if str(sym) in used]
+    lines += _clear(g, "ld_v") + [f"    const ld_v {sym} = {vector(e)};" for sym, e in repl]
+    lines += [f"    o{k}[{flat}] = {vector(e)};" for k, flat, e in stores]
+    return "\n".join(lines + ["    return 1;", "}", ""])
 
 
 def c_functions(name: str, g, args: dict) -> dict:
@@ -102,6 +169,8 @@ def c_functions(name: str, g, args: dict) -> dict:
             first = SimpleNamespace(shapes=g.shapes[:k], repl=g.repl, where=[g.where[i] for i in kept],
                                     reduced=[g.reduced[i] for i in kept])
             out[sub] = c_function(sub, first, args)
+            if sub == "dynamics_id":
+                out["dynamics_id_v"] = lanes_function(first, args)
     return out
 
 
@@ -269,7 +338,8 @@ def runtime_unit(n: int, m: int, m_h: int, k: int, sparsity: list | None = None)
     ``sparsity``: a sparse model's lines of :func:`_sparsity` (its patterns); None the dense path's,
     whose patterns the preprocessor drops."""
     lines = sparsity or _sparsity(SimpleNamespace(n=n, m=m, m_h=m_h), None)
-    return _source("the runtime", (n, m, m_h, k), lines, {g: _stub(g) for g in _GROUPS})
+    stubs = {g: _stub(g) for g in _GROUPS} | {"dynamics_id_v": lanes_function(SimpleNamespace(where=[], reduced=[], shapes=[], repl=[]), {})}
+    return _source("the runtime", (n, m, m_h, k), lines, stubs)
 
 
 def _sparse_source(source: str) -> bool:
@@ -322,8 +392,8 @@ def _source(title: str, dims, sparsity: list, functions: dict) -> str:
     double = [*NATIVE_GROUPS, *SUBGROUPS]
     head += ["#define real double", "#define R(name) name", "#define REAL_EPSILON DBL_EPSILON", "#define LD_GROUP",
              "#define LD_INLINE LD_HOT", _PRECISION_HELPERS, "#if LD_UNIT == 0\n#define LD_LINK static\n#else\n#define LD_LINK LD_INTERNAL\n#endif",
-             "#if LD_UNIT < 2", *(functions[g] for g in double),
-             "#else", *(_prototype(functions[g]) for g in double), "#endif",
+             "#if LD_UNIT < 2", *(functions[g] for g in double), "#if LD_ID_LANES", functions["dynamics_id_v"], "#endif",
+             "#else", *(_prototype(functions[g]) for g in double), f"#if LD_ID_LANES\n{_LANES_ID};\n#endif", "#endif",
              "#if LD_UNIT != 1", _KERNELS_BEGIN, chain, _KERNELS_END, "#endif",
              "#undef real", "#undef R", "#undef REAL_EPSILON", "#undef LD_GROUP", "#undef LD_LINK", "#undef LD_INLINE",
              # long double: in units 2 and 3 only for its types (its functions unused, so not compiled)

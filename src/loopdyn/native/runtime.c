@@ -122,26 +122,15 @@ static int in_blocks(ld_block_fn fn, const void *args, int N, int T, int align, 
  * its limit, a non-finite τ, a BᵀQ whose condition needs the LU inverse) is done again one
  * sample at a time, which then reports it as always.  On a processor without AVX2 (asked at
  * run time) every sample goes one at a time. */
-#if LD_SPARSE && LD_M && defined(LD_THREADS) && defined(__GNUC__) && !defined(__clang__) && \
-    (defined(__x86_64__) || defined(__i386__))
-#define LD_LANES 1
-#define LD_ID_LANES (LD_K == LD_P && LD_P <= 3)  /* the ID's too (beyond p = 3 its condition takes the LU inverse) */
-#define LD_W 4
+#ifdef LD_LANES                 /* (runtime.h) */
 /* samples one at a time after a group the lanes gave back (the batched RHS along a motion whose
  * partition grows past LD_REFINE_ABOVE everywhere would otherwise try every group twice) */
 #define LD_LANES_WAIT 64
-#define LD_LANE_CODE __attribute__((target("avx2")))
-/* aligned as a double: the work arrays come from calloc (16 bytes), the loads are unaligned ones */
-typedef double ld_v __attribute__((vector_size(8 * LD_W), aligned(8)));
-typedef long long ld_vm __attribute__((vector_size(8 * LD_W), aligned(8)));
-
-#define V_ALL(x) ((ld_v){0} + (x))
 #define VM_ALL(x) ((ld_vm){0} + (x))
 #define V_ABS(x) ((ld_v)((ld_vm)(x) & VM_ALL(0x7fffffffffffffffLL)))
 #define V_SEL(m, a, b) ((ld_v)(((ld_vm)(a) & (m)) | ((ld_vm)(b) & ~(m))))
 #define V_BAD(x) (~(V_ABS(x) < INFINITY))                      /* NaN or inf */
 #define V_SWAP(m, x, y) do { const ld_v a_ = *(x), b_ = *(y); *(x) = V_SEL(m, b_, a_); *(y) = V_SEL(m, a_, b_); } while (0)
-#define V_GATHER(arrays, at) ((ld_v){(arrays)[0][at], (arrays)[1][at], (arrays)[2][at], (arrays)[3][at]})
 #define V_MAX(a, b) V_SEL((a) > (b), a, b)             /* a > b ? a : b lane by lane (b where a is NaN) */
 #define V_MIN(a, b) V_SEL((a) < (b), a, b)
 /* In a driver's loop over samples s (of N): samples s .. s + LD_W - 1 by the lane code `call` where
@@ -181,6 +170,9 @@ typedef struct {
     /* the groups of the other samples (the first one's in the work arrays) */
     double M[LD_W - 1][LD_N * LD_N], h[LD_W - 1][LD_N], Q[LD_W - 1][SZ(LD_N * LD_K)], J[LD_W - 1][SZ(LD_M * LD_N)];
     double bias[LD_W - 1][SZ(LD_M)], V[LD_W - 1][LD_N * LD_N], wk[LD_W - 1][LD_N];
+    /* the inverse dynamics' group in the lanes (ld_dynamics_id_v): M, h, Q, J as the one-sample
+     * group lays them out, each entry the LD_W samples' */
+    ld_v Mg[LD_N * LD_N], hg[LD_N], Qg[SZ(LD_N * LD_K)], Jg[SZ(LD_M * LD_N)];
 } ld_lanes_t;
 
 /* the work arrays of the batched forward dynamics: the chain's, and the lanes' */
@@ -376,7 +368,7 @@ LD_LANE_CODE __attribute__((always_inline)) static inline void lanes_spread(ld_l
 /* band_fill(), band_lu(), band_solve() and band_unpermute_max() of eliminate() without w for the
  * LD_W J's (pattern pat) in the lanes: X, *growth per lane; the lanes that failed as a mask */
 LD_LANE_CODE static ld_vm lanes_eliminate(ld_lanes_t *L, const ld_plan_t *P, const ld_pattern_t *pat,
-                                          const double *const *J, ld_v *growth)
+                                          const double *const *J, const ld_v *Jg, ld_v *growth)
 {
     const int rows = LD_M, nind = LD_P, cols = nind + 1, kl = P->kl, w = P->kl + P->ku, st = P->ld - 1;
     ld_v *restrict band = L->band, *restrict Y = L->Y;
@@ -386,7 +378,8 @@ LD_LANE_CODE static ld_vm lanes_eliminate(ld_lanes_t *L, const ld_plan_t *P, con
     for (int i = 0; i < rows; i++) {
         ld_v big = V_ALL(0.0);
         for (int e = pat->ptr[i]; e < pat->ptr[i + 1]; e++) {
-            big = V_MAX(V_ABS(L->Jv[e] = V_GATHER(J, i * LD_N + pat->col[e])), big);
+            const int at = i * LD_N + pat->col[e];
+            big = V_MAX(V_ABS(L->Jv[e] = Jg ? Jg[at] : V_GATHER(J, at)), big);
         }
         const ld_v sc = L->sc[i] = V_SEL(big > 0.0, 1.0 / big, V_ALL(1.0));
         for (int e = pat->ptr[i]; e < pat->ptr[i + 1]; e++) {
@@ -512,7 +505,7 @@ LD_LANE_ENTRY int lanes_forward(ld_work_t *w, ld_lanes_t *L, int s, const double
     }
     if (!plan_fits(P, pj, LD_M, ind_u, dep_u)) plan_make(P, pj, LD_M, ind_u, dep_u);
     ld_v g;
-    ld_vm bad = lanes_eliminate(L, P, pj, J, &g);
+    ld_vm bad = lanes_eliminate(L, P, pj, J, NULL, &g);
     if (v_any(bad)) return LD_FAILED;
     lanes_spread(L, ind_u, dep_u);
     const ld_v *B = L->B;
@@ -579,6 +572,28 @@ LD_LANE_ENTRY int lanes_forward(ld_work_t *w, ld_lanes_t *L, int s, const double
 #if LD_ID_LANES
 LD_LANE_CODE static inline ld_v lanes_adjugate_norm1(const ld_v *A) LD_ADJUGATE_NORM1(ld_v, A, V_ABS, V_MAX)
 
+/* ld_dynamics_id_v()'s outputs from the one-sample group, sample by sample (a group the lanes'
+ * copy of it does not take), their nonzeros gathered into the lanes */
+LD_LANE_CODE static void lanes_dynamics_id(ld_id_work_t *w, ld_lanes_t *L, const double *const *q,
+                                           const double *const *u, const double *t)
+{
+    const ld_pattern_t *pj = LD_PATTERN(J), *pm = LD_PATTERN(M), *pq = LD_PATTERN(Q);
+    const double *M[LD_W], *h[LD_W], *Q[LD_W], *J[LD_W];
+    for (int l = 0; l < LD_W; l++) {
+        double *Ml = l ? L->M[l - 1] : w->M, *hl = l ? L->h[l - 1] : w->h, *Ql = l ? L->Q[l - 1] : w->Q;
+        double *Jl = l ? L->J[l - 1] : w->J;
+        ld_dynamics_id(q[l], u[l], t[l], w->p, Ml, hl, Ql, Jl);
+        M[l] = Ml, h[l] = hl, Q[l] = Ql, J[l] = Jl;
+    }
+    for (int i = 0; i < LD_N; i++) {
+        L->hg[i] = V_GATHER(h, i);
+        for (int e = pm->ptr[i]; e < pm->ptr[i + 1]; e++) L->Mg[i * LD_N + pm->col[e]] = V_GATHER(M, i * LD_N + pm->col[e]);
+        for (int e = pq->ptr[i]; e < pq->ptr[i + 1]; e++) L->Qg[i * SZ(LD_K) + pq->col[e]] = V_GATHER(Q, i * SZ(LD_K) + pq->col[e]);
+    }
+    for (int i = 0; i < LD_M; i++)
+        for (int e = pj->ptr[i]; e < pj->ptr[i + 1]; e++) L->Jg[i * LD_N + pj->col[e]] = V_GATHER(J, i * LD_N + pj->col[e]);
+}
+
 LD_LANE_ENTRY int lanes_inverse(ld_id_work_t *w, ld_lanes_t *L, int s, const double *t, const double *q,
                                 const double *u, const double *ud, const int *ind_u, const int *dep_u,
                                 double growth_limit, double cond_limit, double *tau, double *cond,
@@ -586,16 +601,13 @@ LD_LANE_ENTRY int lanes_inverse(ld_id_work_t *w, ld_lanes_t *L, int s, const dou
 {
     ld_plan_t *P = &w->F.plan;
     const ld_pattern_t *pj = LD_PATTERN(J), *pm = LD_PATTERN(M), *pq = LD_PATTERN(Q);
-    const double *M[LD_W], *h[LD_W], *Q[LD_W], *J[LD_W], *uds[LD_W];
-    for (int l = 0; l < LD_W; l++) {
-        double *Ml = l ? L->M[l - 1] : w->M, *hl = l ? L->h[l - 1] : w->h, *Ql = l ? L->Q[l - 1] : w->Q;
-        double *Jl = l ? L->J[l - 1] : w->J;
-        ld_dynamics_id(q + (s + l) * LD_N, u + (s + l) * LD_N, t[s + l], w->p, Ml, hl, Ql, Jl);
-        M[l] = Ml, h[l] = hl, Q[l] = Ql, J[l] = Jl, uds[l] = ud + (s + l) * LD_N;
-    }
+    const double *qs[LD_W], *us[LD_W], *uds[LD_W];
+    for (int l = 0; l < LD_W; l++) qs[l] = q + (s + l) * LD_N, us[l] = u + (s + l) * LD_N, uds[l] = ud + (s + l) * LD_N;
+    if (!ld_dynamics_id_v(qs, us, t + s, w->p, L->Mg, L->hg, L->Qg, L->Jg))
+        lanes_dynamics_id(w, L, qs, us, t + s);
     if (!plan_fits(P, pj, LD_M, ind_u, dep_u)) plan_make(P, pj, LD_M, ind_u, dep_u);
     ld_v growth;
-    ld_vm bad = lanes_eliminate(L, P, pj, J, &growth);
+    ld_vm bad = lanes_eliminate(L, P, pj, NULL, L->Jg, &growth);
     bad |= ~(growth < growth_limit);
     if (v_any(bad)) return LD_FAILED;
     const ld_v sign_j = lanes_sign(P->sign, LD_M, L->piv, L->band + P->kl, P->ld);
@@ -603,8 +615,8 @@ LD_LANE_ENTRY int lanes_inverse(ld_id_work_t *w, ld_lanes_t *L, int s, const dou
     ld_v udv[LD_N];
     for (int c = 0; c < LD_N; c++) udv[c] = V_GATHER(uds, c);
     for (int i = 0; i < LD_N; i++) {                               /* mv(): r = h + M u̇ */
-        ld_v v = V_GATHER(h, i);
-        for (int e = pm->ptr[i]; e < pm->ptr[i + 1]; e++) v += V_GATHER(M, i * LD_N + pm->col[e]) * udv[pm->col[e]];
+        ld_v v = L->hg[i];
+        for (int e = pm->ptr[i]; e < pm->ptr[i + 1]; e++) v += L->Mg[i * LD_N + pm->col[e]] * udv[pm->col[e]];
         L->r[i] = v;
     }
     for (int r = 0; r < LD_P; r++) {                               /* project_rows(): BᵀQ and Bᵀr */
@@ -617,7 +629,7 @@ LD_LANE_ENTRY int lanes_inverse(ld_id_work_t *w, ld_lanes_t *L, int s, const dou
             v = V_SEL(nz, v + b * L->r[i], v);
             for (int e = pq->ptr[i]; e < pq->ptr[i + 1]; e++) {
                 const int c = pq->col[e];
-                acc[c] = V_SEL(nz, acc[c] + b * V_GATHER(Q, i * SZ(LD_K) + c), acc[c]);
+                acc[c] = V_SEL(nz, acc[c] + b * L->Qg[i * SZ(LD_K) + c], acc[c]);
             }
         }
         for (int c = 0; c < LD_P; c++) L->A[r * LD_P + c] = acc[c];

@@ -40,6 +40,23 @@
 #define LD_MAYBE_UNUSED
 #endif
 
+/* LD_W samples at a time in the lanes of a vector (GCC, AVX2; the sparse path; runtime.c): the
+ * types here, where unit 1's inverse dynamics group in the lanes (codegen) sees them too */
+#if LD_SPARSE && LD_M && defined(LD_THREADS) && defined(__GNUC__) && !defined(__clang__) && \
+    (defined(__x86_64__) || defined(__i386__))
+#define LD_LANES 1
+#define LD_ID_LANES (LD_K == LD_P && LD_P <= 3)  /* the ID's too (beyond p = 3 its condition takes the LU inverse) */
+#define LD_W 4
+#define LD_LANE_CODE __attribute__((target("avx2")))
+/* aligned as a double: the work arrays come from calloc (16 bytes), the loads are unaligned ones */
+typedef double ld_v __attribute__((vector_size(8 * LD_W), aligned(8)));
+typedef long long ld_vm __attribute__((vector_size(8 * LD_W), aligned(8)));
+#define V_ALL(x) ((ld_v){0} + (x))
+#define V_SPLAT(x) ((ld_v){(x), (x), (x), (x)})        /* (V_ALL turns a -0 into +0) */
+#define V_GATHER(arrays, at) ((ld_v){(arrays)[0][at], (arrays)[1][at], (arrays)[2][at], (arrays)[3][at]})
+#define V_MAP(f, x) ({ const ld_v x_ = (x); (ld_v){f(x_[0]), f(x_[1]), f(x_[2]), f(x_[3])}; })
+#endif
+
 #define LD_NEWTON_AIM 1e-3         /* the integrator's Newton aims this far below its tolerance */
 enum { LD_OK = 0, LD_FAILED = 1, LD_CONDITION = 2, LD_FULL = 3, LD_SINGULAR = 4, LD_NEWTON = 5, LD_PAUSE = 6,
        LD_BUDGET = 7, LD_MEMORY = 8 };
