@@ -137,6 +137,40 @@ def test_forward_dynamics_in_lanes_is_the_one_sample_code_bit_for_bit(rss):
     assert lib.forward_dynamics(t, kin.q, U, tau, ind, dep, threads=1)[::3] == ("singular", 201)
 
 
+def test_the_groups_in_the_lanes_and_the_groups_per_sample_give_the_same_bytes(rss, monkeypatch):
+    """The lanes run the dynamics' groups as a copy on vectors (codegen.lanes_function); a group
+    it cannot copy (another function than sin, cos, sqrt) gets a stub, and the lanes then call
+    the group sample by sample.  Both ways, and one sample at a time, must give the same bytes:
+    the 2RSS+PPaP's library against one built with the stubs in place of its copies."""
+    from types import SimpleNamespace
+
+    from loopdyn.native import codegen
+    from loopdyn.native.library import Library
+    mech, model = rss
+    source, none = model.c_source, SimpleNamespace(where=[], reduced=[], shapes=[], repl=[])
+    for name in codegen.LANE_GROUPS:
+        copy = codegen.lanes_function(name, none, {})
+        start = source.index(copy.split("\n")[0] + "\n" + codegen._lanes_declaration(name))
+        end = source.index("\n#endif\n", start) + len("\n#endif\n")
+        assert "return 1;" in source[start:end]                   # the model's groups are copied
+        source = source[:start] + copy + source[end:]
+    stubs = Library(model, build(source)).bind(model._p)
+    traj = ld.Trajectory.from_spec(mech.trajectories["reference"], mech.t)
+    t = np.linspace(0, 1, 203)
+    kin = ld.inverse_kinematics(model, traj, t)
+    ind = default_independent(model, kin.q[0])
+    dep = complement(model.n, ind)
+    tau = np.random.default_rng(2).normal(size=(len(t), model.k))
+    runs = []
+    for lib, lanes in ((native(model), "1"), (stubs, "1"), (native(model), "0")):
+        monkeypatch.setenv("LOOPDYN_LANES", lanes)
+        ID = lib.inverse_dynamics(t, kin.q, kin.u, kin.ud, ind, dep, 1e6, threads=1)
+        FD = lib.forward_dynamics(t, kin.q, kin.u, tau, ind, dep, threads=1)
+        assert ID[0] == FD[0] == "ok"
+        runs.append([a.tobytes() for a in (*ID[1:3], *ID[4:], *FD[1:3])])
+    assert runs[0] == runs[1] == runs[2]
+
+
 def _avx2() -> bool:
     try:
         return " avx2 " in open("/proc/cpuinfo").read().replace("\n", " ")

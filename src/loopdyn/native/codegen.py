@@ -105,26 +105,37 @@ def _clear(g, real: str) -> list:
             for k, shape in enumerate(g.shapes)]
 
 
-# The inverse dynamics' group in the lanes of a vector (runtime.c, lanes_inverse): the group's
-# expressions on LD_W samples at once, so the same operations in the same order lane by lane,
-# the one-sample group's results bit for bit; the sines and cosines of the coordinates from libm
-# lane by lane before the arithmetic (a call inside it would spill every vector it holds).  It
-# returns 0 where the group calls another function than these (a stub: the lanes then call the
-# one-sample group sample by sample).
-_LANES_ID = ("LD_LANE_CODE LD_LINK int ld_dynamics_id_v(const double *const *q, const double *const *u, "
-             "const double *t, const double *p, ld_v *o0, ld_v *o1, ld_v *o2, ld_v *o3)")
+# The dynamics' groups in the lanes of a vector (runtime.c: lanes_forward, lanes_inverse): a
+# group's expressions on LD_W samples at once, so the same operations in the same order lane by
+# lane, the one-sample group's results bit for bit; the sines and cosines of the coordinates (and
+# of their differences) from libm lane by lane before the arithmetic (a call inside it would
+# spill every vector it holds).  A group that calls another function than these gets a stub
+# that returns 0: the lanes then call the one-sample group sample by sample.  Group -> (the
+# guard its caller is built under, the number of outputs).
+LANE_GROUPS = {"dynamics": ("LD_LANES", 7), "dynamics_id": ("LD_ID_LANES", 4)}
 _LANE_CALLS = {"sin", "cos", "sqrt"}
 _ANGLE = re.compile(r"\b(sin|cos)\((_\w+)\)")
 _CALL = re.compile(r"\b([A-Za-z_]\w*)\(")
 
 
-def lanes_function(g, args: dict) -> str:
-    """``ld_dynamics_id_v`` of the inverse dynamics' group ``g`` (see :data:`_LANES_ID`)."""
+def _lanes_declaration(name: str) -> str:
+    outputs = ", ".join(f"ld_v *o{k}" for k in range(LANE_GROUPS[name][1]))
+    return (f"LD_LANE_CODE LD_LINK int ld_{name}_v(const double *const *q, const double *const *u, const double *t, "
+            f"const double *p, {outputs})")
+
+
+def _lanes_text(name: str, body: list) -> str:
+    """The definition of ``ld_{name}_v`` with ``body``, under its guard."""
+    return "\n".join([f"#if {LANE_GROUPS[name][0]}", _lanes_declaration(name), "{", *body, "}", "#endif", ""])
+
+
+def lanes_function(name: str, g, args: dict) -> str:
+    """``ld_{name}_v``: the group ``g`` in the lanes (:data:`LANE_GROUPS`), or its stub."""
     stores, repl = _kept(g)
     texts = [e for *_, e in stores] + [e for _, e in repl]
     if {c for text in texts for c in _CALL.findall(text)} - _LANE_CALLS or set(args) != set("qutp"):
-        return "\n".join([_LANES_ID, "{", *(f"    (void){a};" for a in ("q", "u", "t", "p", "o0", "o1", "o2", "o3")),
-                          "    return 0;", "}", ""])
+        outputs = [f"o{k}" for k in range(LANE_GROUPS[name][1])]
+        return _lanes_text(name, [*(f"    (void){a};" for a in ("q", "u", "t", "p", *outputs)), "    return 0;"])
     # the angles: the coordinates, and the subexpressions of coordinates alone (q3 - q5), whose
     # sines and cosines the group reads, each as one sample's C text of q[l]
     index = {str(sym): i for i, sym in enumerate(args["q"])}
@@ -143,7 +154,7 @@ def lanes_function(g, args: dict) -> str:
         if not _symbols(text):                  # a constant, the same in every lane
             return f"V_SPLAT({text})"
         return _CALL.sub(lambda m: f"V_MAP({m.group(1)}, ", _ANGLE.sub(read, text))
-    lines = [_LANES_ID, "{", *(f"    (void){a};" for a in ("q", "u", "t", "p"))]
+    lines = [f"    (void){a};" for a in ("q", "u", "t", "p")]
     if angles:
         n = len(angles)
         lines += [f"    double tr[{2 * n}][LD_W];", f"    ld_v s[{2 * n}];", "    for (int l = 0; l < LD_W; l++) {"]
@@ -157,20 +168,22 @@ def lanes_function(g, args: dict) -> str:
         lines += [f"    const ld_v {sym} = {unpack[arg].format(i=i)};" for i, sym in enumerate(syms) if str(sym) in used]
     lines += _clear(g, "ld_v") + [f"    const ld_v {sym} = {vector(e)};" for sym, e in repl]
     lines += [f"    o{k}[{flat}] = {vector(e)};" for k, flat, e in stores]
-    return "\n".join(lines + ["    return 1;", "}", ""])
+    return _lanes_text(name, lines + ["    return 1;"])
 
 
 def c_functions(name: str, g, args: dict) -> dict:
     """:func:`c_function` of a group and of its :data:`SUBGROUPS`, by name."""
     out = {name: c_function(name, g, args)}
+    if name in LANE_GROUPS:
+        out[f"{name}_v"] = lanes_function(name, g, args)
     for sub, (of, k) in SUBGROUPS.items():
         if of == name:
             kept = [i for i, (output, _) in enumerate(g.where) if output < k]
             first = SimpleNamespace(shapes=g.shapes[:k], repl=g.repl, where=[g.where[i] for i in kept],
                                     reduced=[g.reduced[i] for i in kept])
             out[sub] = c_function(sub, first, args)
-            if sub == "dynamics_id":
-                out["dynamics_id_v"] = lanes_function(first, args)
+            if sub in LANE_GROUPS:
+                out[f"{sub}_v"] = lanes_function(sub, first, args)
     return out
 
 
@@ -338,7 +351,8 @@ def runtime_unit(n: int, m: int, m_h: int, k: int, sparsity: list | None = None)
     ``sparsity``: a sparse model's lines of :func:`_sparsity` (its patterns); None the dense path's,
     whose patterns the preprocessor drops."""
     lines = sparsity or _sparsity(SimpleNamespace(n=n, m=m, m_h=m_h), None)
-    stubs = {g: _stub(g) for g in _GROUPS} | {"dynamics_id_v": lanes_function(SimpleNamespace(where=[], reduced=[], shapes=[], repl=[]), {})}
+    none = SimpleNamespace(where=[], reduced=[], shapes=[], repl=[])
+    stubs = {g: _stub(g) for g in _GROUPS} | {f"{g}_v": lanes_function(g, none, {}) for g in LANE_GROUPS}
     return _source("the runtime", (n, m, m_h, k), lines, stubs)
 
 
@@ -392,8 +406,9 @@ def _source(title: str, dims, sparsity: list, functions: dict) -> str:
     double = [*NATIVE_GROUPS, *SUBGROUPS]
     head += ["#define real double", "#define R(name) name", "#define REAL_EPSILON DBL_EPSILON", "#define LD_GROUP",
              "#define LD_INLINE LD_HOT", _PRECISION_HELPERS, "#if LD_UNIT == 0\n#define LD_LINK static\n#else\n#define LD_LINK LD_INTERNAL\n#endif",
-             "#if LD_UNIT < 2", *(functions[g] for g in double), "#if LD_ID_LANES", functions["dynamics_id_v"], "#endif",
-             "#else", *(_prototype(functions[g]) for g in double), f"#if LD_ID_LANES\n{_LANES_ID};\n#endif", "#endif",
+             "#if LD_UNIT < 2", *(functions[g] for g in double), *(functions[f"{g}_v"] for g in LANE_GROUPS),
+             "#else", *(_prototype(functions[g]) for g in double),
+             *(f"#if {guard}\n{_lanes_declaration(g)};\n#endif" for g, (guard, _) in LANE_GROUPS.items()), "#endif",
              "#if LD_UNIT != 1", _KERNELS_BEGIN, chain, _KERNELS_END, "#endif",
              "#undef real", "#undef R", "#undef REAL_EPSILON", "#undef LD_GROUP", "#undef LD_LINK", "#undef LD_INLINE",
              # long double: in units 2 and 3 only for its types (its functions unused, so not compiled)

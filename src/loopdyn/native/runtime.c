@@ -165,14 +165,14 @@ typedef struct {
     ld_v band[SZ(LD_M * 3 * LD_M)], dinv[SZ(LD_M)], Y[SZ(LD_M * (LD_P + 1))], X[SZ(LD_M * (LD_P + 1))];
     ld_v sc[SZ(LD_M)], B[SZ(LD_N * LD_P)], r[LD_N], A[SZ(LD_P * LD_P)], tau[SZ(LD_P)], MB[SZ(LD_N * LD_P)];
     ld_v f[LD_N], d[LD_N], rest[LD_N];
-    ld_v Jv[SZ(LD_NNZ)], Mv[LD_N * LD_N];      /* J's and M's nonzeros in lanes, gathered once (pattern order) */
+    ld_v Jv[SZ(LD_NNZ)];                       /* J's nonzeros in lanes, gathered once (pattern order) */
     ld_vm piv[SZ(LD_M)], apiv[SZ(LD_P)];
-    /* the groups of the other samples (the first one's in the work arrays) */
-    double M[LD_W - 1][LD_N * LD_N], h[LD_W - 1][LD_N], Q[LD_W - 1][SZ(LD_N * LD_K)], J[LD_W - 1][SZ(LD_M * LD_N)];
-    double bias[LD_W - 1][SZ(LD_M)], V[LD_W - 1][LD_N * LD_N], wk[LD_W - 1][LD_N];
-    /* the inverse dynamics' group in the lanes (ld_dynamics_id_v): M, h, Q, J as the one-sample
-     * group lays them out, each entry the LD_W samples' */
-    ld_v Mg[LD_N * LD_N], hg[LD_N], Qg[SZ(LD_N * LD_K)], Jg[SZ(LD_M * LD_N)];
+    /* the one-sample group's outputs, sample by sample, where the group has no copy in the lanes */
+    double M[LD_W][LD_N * LD_N], h[LD_W][LD_N], Q[LD_W][SZ(LD_N * LD_K)], J[LD_W][SZ(LD_M * LD_N)];
+    double bias[LD_W][SZ(LD_M)], V[LD_W][LD_N * LD_N], wk[LD_W][LD_N];
+    /* the dynamics' group in the lanes (ld_dynamics_v, ld_dynamics_id_v: codegen), its outputs
+     * as the one-sample group lays them out, each entry the LD_W samples' */
+    ld_v Mg[LD_N * LD_N], hg[LD_N], Qg[SZ(LD_N * LD_K)], Jg[SZ(LD_M * LD_N)], biasg[SZ(LD_M)], Vg[LD_N * LD_N], wkg[LD_N];
 } ld_lanes_t;
 
 /* the work arrays of the batched forward dynamics: the chain's, and the lanes' */
@@ -255,13 +255,6 @@ LD_LANE_CODE static inline int v_any(ld_vm m)
     long long any = 0;
     for (int l = 0; l < LD_W; l++) any |= m[l];
     return any != 0;
-}
-
-/* out[e] = the LD_W samples' entries of nonzero e of an LD_N-column matrix (pattern pat, arrays A) */
-LD_LANE_CODE static void lanes_gather(ld_v *out, const ld_pattern_t *pat, const double *const *A)
-{
-    for (int i = 0; i < LD_N; i++)
-        for (int e = pat->ptr[i]; e < pat->ptr[i + 1]; e++) out[e] = V_GATHER(A, i * LD_N + pat->col[e]);
 }
 
 /* band_solve_n() in the lanes: nrhs right-hand sides b (rows x nrhs, row stride ldb) */
@@ -466,7 +459,7 @@ LD_LANE_CODE static void lanes_null_solve(ld_lanes_t *L, const ld_plan_t *P, con
     for (int k = 0; k < LD_M; k++) L->d[dep_u[P->order[k]]] = y[k];
     for (int i = 0; i < LD_N; i++) {                               /* f - M d̄ */
         ld_v v = V_ALL(0.0);
-        for (int e = pm->ptr[i]; e < pm->ptr[i + 1]; e++) v += L->Mv[e] * L->d[pm->col[e]];
+        for (int e = pm->ptr[i]; e < pm->ptr[i + 1]; e++) v += L->Mg[i * LD_N + pm->col[e]] * L->d[pm->col[e]];
         L->rest[i] = f[i] - v;
     }
     for (int r = 0; r < LD_P; r++) {                               /* a = Bᵀ (f - M d̄), BᵀMB a = it */
@@ -485,6 +478,26 @@ LD_LANE_CODE static void lanes_null_solve(ld_lanes_t *L, const ld_plan_t *P, con
     }
 }
 
+/* The one-sample group's outputs in L->M .. L->wk (of the dynamics group if all, else of the
+ * inverse dynamics': M, h, Q, J) into the lanes' Mg .. wkg, their nonzeros */
+LD_LANE_CODE static void lanes_groups(ld_lanes_t *L, int all)
+{
+    const ld_pattern_t *pj = LD_PATTERN(J), *pm = LD_PATTERN(M), *pq = LD_PATTERN(Q), *pv = LD_PATTERN(V);
+    for (int i = 0; i < LD_N; i++) {
+        L->hg[i] = V_GATHER(L->h, i);
+        for (int e = pm->ptr[i]; e < pm->ptr[i + 1]; e++) L->Mg[i * LD_N + pm->col[e]] = V_GATHER(L->M, i * LD_N + pm->col[e]);
+        for (int e = pq->ptr[i]; e < pq->ptr[i + 1]; e++) L->Qg[i * SZ(LD_K) + pq->col[e]] = V_GATHER(L->Q, i * SZ(LD_K) + pq->col[e]);
+        if (all) {
+            L->wkg[i] = V_GATHER(L->wk, i);
+            for (int e = pv->ptr[i]; e < pv->ptr[i + 1]; e++) L->Vg[i * LD_N + pv->col[e]] = V_GATHER(L->V, i * LD_N + pv->col[e]);
+        }
+    }
+    for (int i = 0; i < LD_M; i++) {
+        if (all) L->biasg[i] = V_GATHER(L->bias, i);
+        for (int e = pj->ptr[i]; e < pj->ptr[i + 1]; e++) L->Jg[i * LD_N + pj->col[e]] = V_GATHER(L->J, i * LD_N + pj->col[e]);
+    }
+}
+
 /* forward_dynamics() in the lanes: accelerations_null() with B made there, and its refinement where
  * B's growth passes LD_REFINE_ABOVE, lane by lane (a lane that stops keeps its u̇ while the others
  * go on) */
@@ -494,31 +507,28 @@ LD_LANE_ENTRY int lanes_forward(ld_work_t *w, ld_lanes_t *L, int s, const double
 {
     ld_plan_t *P = &w->acc.F.plan;
     const ld_pattern_t *pj = LD_PATTERN(J), *pm = LD_PATTERN(M), *pv = LD_PATTERN(V);
-    const double *M[LD_W], *h[LD_W], *Q[LD_W], *J[LD_W], *bias[LD_W], *V[LD_W], *wk[LD_W], *us[LD_W], *taus[LD_W];
-    for (int l = 0; l < LD_W; l++) {
-        double *Ml = l ? L->M[l - 1] : w->acc.M, *hl = l ? L->h[l - 1] : w->acc.h, *Ql = l ? L->Q[l - 1] : w->acc.Q;
-        double *Jl = l ? L->J[l - 1] : w->acc.J, *bl = l ? L->bias[l - 1] : w->acc.bias;
-        double *Vl = l ? L->V[l - 1] : w->acc.V, *wl = l ? L->wk[l - 1] : w->acc.wk;
-        ld_dynamics(q + (s + l) * LD_N, u + (s + l) * LD_N, t[s + l], w->p, Ml, hl, Ql, Jl, bl, Vl, wl);
-        M[l] = Ml, h[l] = hl, Q[l] = Ql, J[l] = Jl, bias[l] = bl, V[l] = Vl, wk[l] = wl;
-        us[l] = u + (s + l) * LD_N, taus[l] = tau + (s + l) * LD_K;
+    const double *qs[LD_W], *us[LD_W], *taus[LD_W];
+    for (int l = 0; l < LD_W; l++) qs[l] = q + (s + l) * LD_N, us[l] = u + (s + l) * LD_N, taus[l] = tau + (s + l) * LD_K;
+    if (!ld_dynamics_v(qs, us, t + s, w->p, L->Mg, L->hg, L->Qg, L->Jg, L->biasg, L->Vg, L->wkg)) {
+        for (int l = 0; l < LD_W; l++)
+            ld_dynamics(qs[l], us[l], t[s + l], w->p, L->M[l], L->h[l], L->Q[l], L->J[l], L->bias[l], L->V[l], L->wk[l]);
+        lanes_groups(L, 1);
     }
     if (!plan_fits(P, pj, LD_M, ind_u, dep_u)) plan_make(P, pj, LD_M, ind_u, dep_u);
     ld_v g;
-    ld_vm bad = lanes_eliminate(L, P, pj, J, NULL, &g);
+    ld_vm bad = lanes_eliminate(L, P, pj, NULL, L->Jg, &g);
     if (v_any(bad)) return LD_FAILED;
     lanes_spread(L, ind_u, dep_u);
     const ld_v *B = L->B;
     ld_v tv[SZ(LD_K)];
     for (int j = 0; j < LD_K; j++) tv[j] = V_GATHER(taus, j);
-    lanes_gather(L->Mv, pm, M);
     for (int i = 0; i < LD_N; i++) {                               /* f = Qτ - h, MB = M B */
-        ld_v v = -V_GATHER(h, i), acc[SZ(LD_P)];
-        for (int j = 0; j < LD_K; j++) v += V_GATHER(Q, i * SZ(LD_K) + j) * tv[j];
+        ld_v v = -L->hg[i], acc[SZ(LD_P)];
+        for (int j = 0; j < LD_K; j++) v += L->Qg[i * SZ(LD_K) + j] * tv[j];
         L->f[i] = v;
         for (int c = 0; c < LD_P; c++) acc[c] = V_ALL(0.0);
         for (int e = pm->ptr[i]; e < pm->ptr[i + 1]; e++) {
-            const ld_v m = L->Mv[e];
+            const ld_v m = L->Mg[i * LD_N + pm->col[e]];
             const ld_v *b = B + pm->col[e] * LD_P;
             for (int c = 0; c < LD_P; c++) acc[c] += m * b[c];
         }
@@ -538,18 +548,18 @@ LD_LANE_ENTRY int lanes_forward(ld_work_t *w, ld_lanes_t *L, int s, const double
     bad = lanes_lu(L->A, L->apiv);
     if (v_any(bad)) return LD_FAILED;
     ld_v rho[SZ(LD_M)], out[LD_N], res[LD_N], du[LD_N];
-    for (int i = 0; i < LD_M; i++) rho[i] = -V_GATHER(bias, i);
+    for (int i = 0; i < LD_M; i++) rho[i] = -L->biasg[i];
     lanes_null_solve(L, P, ind_u, dep_u, L->f, rho, out);
     ld_vm active = g > LD_REFINE_ABOVE;                            /* the refinement, lane by lane */
     ld_v last = V_ALL(INFINITY);
     for (int it = 0; it < LD_REFINE && v_any(active); it++) {
         for (int i = 0; i < LD_N; i++) {                           /* [f - M u̇; -bias - J u̇] */
             ld_v v = V_ALL(0.0);
-            for (int e = pm->ptr[i]; e < pm->ptr[i + 1]; e++) v += L->Mv[e] * out[pm->col[e]];
+            for (int e = pm->ptr[i]; e < pm->ptr[i + 1]; e++) v += L->Mg[i * LD_N + pm->col[e]] * out[pm->col[e]];
             res[i] = L->f[i] - v;
         }
         for (int i = 0; i < LD_M; i++) {
-            ld_v v = -V_GATHER(bias, i);
+            ld_v v = -L->biasg[i];
             for (int e = pj->ptr[i]; e < pj->ptr[i + 1]; e++) v -= L->Jv[e] * out[pj->col[e]];
             rho[i] = v;
         }
@@ -562,37 +572,18 @@ LD_LANE_ENTRY int lanes_forward(ld_work_t *w, ld_lanes_t *L, int s, const double
     }
     for (int i = 0; i < LD_N; i++) bad |= V_BAD(out[i]);
     if (v_any(bad)) return LD_FAILED;
-    for (int l = 0; l < LD_W; l++) {
-        for (int i = 0; i < LD_N; i++) ud[(s + l) * LD_N + i] = out[i][l];
-        mv(pv, V[l], us[l], wk[l], qd + (s + l) * LD_N);           /* q̇ = V u + wk */
+    ld_v uv[LD_N];
+    for (int c = 0; c < LD_N; c++) uv[c] = V_GATHER(us, c);
+    for (int i = 0; i < LD_N; i++) {                               /* mv(): q̇ = V u + wk */
+        ld_v v = L->wkg[i];
+        for (int e = pv->ptr[i]; e < pv->ptr[i + 1]; e++) v += L->Vg[i * LD_N + pv->col[e]] * uv[pv->col[e]];
+        for (int l = 0; l < LD_W; l++) ud[(s + l) * LD_N + i] = out[i][l], qd[(s + l) * LD_N + i] = v[l];
     }
     return LD_OK;
 }
 
 #if LD_ID_LANES
 LD_LANE_CODE static inline ld_v lanes_adjugate_norm1(const ld_v *A) LD_ADJUGATE_NORM1(ld_v, A, V_ABS, V_MAX)
-
-/* ld_dynamics_id_v()'s outputs from the one-sample group, sample by sample (a group the lanes'
- * copy of it does not take), their nonzeros gathered into the lanes */
-LD_LANE_CODE static void lanes_dynamics_id(ld_id_work_t *w, ld_lanes_t *L, const double *const *q,
-                                           const double *const *u, const double *t)
-{
-    const ld_pattern_t *pj = LD_PATTERN(J), *pm = LD_PATTERN(M), *pq = LD_PATTERN(Q);
-    const double *M[LD_W], *h[LD_W], *Q[LD_W], *J[LD_W];
-    for (int l = 0; l < LD_W; l++) {
-        double *Ml = l ? L->M[l - 1] : w->M, *hl = l ? L->h[l - 1] : w->h, *Ql = l ? L->Q[l - 1] : w->Q;
-        double *Jl = l ? L->J[l - 1] : w->J;
-        ld_dynamics_id(q[l], u[l], t[l], w->p, Ml, hl, Ql, Jl);
-        M[l] = Ml, h[l] = hl, Q[l] = Ql, J[l] = Jl;
-    }
-    for (int i = 0; i < LD_N; i++) {
-        L->hg[i] = V_GATHER(h, i);
-        for (int e = pm->ptr[i]; e < pm->ptr[i + 1]; e++) L->Mg[i * LD_N + pm->col[e]] = V_GATHER(M, i * LD_N + pm->col[e]);
-        for (int e = pq->ptr[i]; e < pq->ptr[i + 1]; e++) L->Qg[i * SZ(LD_K) + pq->col[e]] = V_GATHER(Q, i * SZ(LD_K) + pq->col[e]);
-    }
-    for (int i = 0; i < LD_M; i++)
-        for (int e = pj->ptr[i]; e < pj->ptr[i + 1]; e++) L->Jg[i * LD_N + pj->col[e]] = V_GATHER(J, i * LD_N + pj->col[e]);
-}
 
 LD_LANE_ENTRY int lanes_inverse(ld_id_work_t *w, ld_lanes_t *L, int s, const double *t, const double *q,
                                 const double *u, const double *ud, const int *ind_u, const int *dep_u,
@@ -603,8 +594,10 @@ LD_LANE_ENTRY int lanes_inverse(ld_id_work_t *w, ld_lanes_t *L, int s, const dou
     const ld_pattern_t *pj = LD_PATTERN(J), *pm = LD_PATTERN(M), *pq = LD_PATTERN(Q);
     const double *qs[LD_W], *us[LD_W], *uds[LD_W];
     for (int l = 0; l < LD_W; l++) qs[l] = q + (s + l) * LD_N, us[l] = u + (s + l) * LD_N, uds[l] = ud + (s + l) * LD_N;
-    if (!ld_dynamics_id_v(qs, us, t + s, w->p, L->Mg, L->hg, L->Qg, L->Jg))
-        lanes_dynamics_id(w, L, qs, us, t + s);
+    if (!ld_dynamics_id_v(qs, us, t + s, w->p, L->Mg, L->hg, L->Qg, L->Jg)) {
+        for (int l = 0; l < LD_W; l++) ld_dynamics_id(qs[l], us[l], t[s + l], w->p, L->M[l], L->h[l], L->Q[l], L->J[l]);
+        lanes_groups(L, 0);
+    }
     if (!plan_fits(P, pj, LD_M, ind_u, dep_u)) plan_make(P, pj, LD_M, ind_u, dep_u);
     ld_v growth;
     ld_vm bad = lanes_eliminate(L, P, pj, NULL, L->Jg, &growth);
