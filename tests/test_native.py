@@ -171,6 +171,39 @@ def test_the_groups_in_the_lanes_and_the_groups_per_sample_give_the_same_bytes(r
     assert runs[0] == runs[1] == runs[2]
 
 
+@pytest.mark.parametrize("whole", [2, 2 ** 53 + 1])
+def test_the_groups_in_the_lanes_with_calls_constants_and_time(whole, monkeypatch):
+    """An N four-bar (the sparse path) under a force with what the copies in the lanes must map
+    lane by lane: sqrt and sin of constants inside expressions, sin of a multiple of an angle, a
+    time-dependent cos, a sqrt of a sum; and a whole number no double holds (2^53 + 1, which
+    the vector types refuse to round: the group gets a stub).  The same bytes with the lanes as
+    one sample at a time, for the ID and the RHS."""
+    import sympy as sp
+    mech = ld.examples.n_four_bar(7, actuated=True).copy()
+    q = {c.name: c.symbol for c in mech.coordinates}
+    u = {c.name: mech.speed_symbol(c.name) for c in mech.coordinates}
+    mech.force("tip3", (sp.sqrt(2) * q["phi1"] + sp.sin(2 * q["phi1"]) + sp.sqrt(1 + u["phi1"] ** 2)
+                        + sp.Integer(whole) * q["phi2"],
+                        sp.sin(1) * u["phi2"] + sp.cos(q["phi1"] + mech.t) * sp.sqrt(sp.sin(q["phi3"]) ** 2 + 1), 0))
+    model = ld.compile(ld.derive(mech))
+    copy = model.c_source[model.c_source.index("int ld_dynamics_v("):]
+    copy = copy[:copy.index("\n#endif")]
+    assert ("V_MAP(sqrt, " in copy and "return 1;" in copy) if whole == 2 else "return 0;" in copy
+    ind, states = _random_states(model, 11)
+    dep = complement(model.n, ind)
+    t = np.linspace(0.0, 1.0, len(states))
+    Q, U, tau = (np.array([s[i] for s in states]) for i in range(3))
+    ud = np.random.default_rng(4).normal(size=Q.shape)
+    lib, runs = native(model), []
+    for lanes in ("1", "0"):
+        monkeypatch.setenv("LOOPDYN_LANES", lanes)
+        ID = lib.inverse_dynamics(t, Q, U, ud, ind, dep, 1e9, threads=1)
+        FD = lib.forward_dynamics(t, Q, U, tau, ind, dep, threads=1)
+        assert ID[0] == FD[0] == "ok"
+        runs.append([a.tobytes() for a in (*ID[1:3], *ID[4:], *FD[1:3])])
+    assert runs[0] == runs[1]
+
+
 def _avx2() -> bool:
     try:
         return " avx2 " in open("/proc/cpuinfo").read().replace("\n", " ")
@@ -214,8 +247,9 @@ LD_LANE_CODE static void probe_lanes(const double *A, const double *b, const dou
     }
     const ld_vm m = lanes_lu(Av, piv);
     lanes_lu_solve(Av, piv, bv);
-    ld_v g;
-    const ld_vm mX = lanes_eliminate(&L, &F->plan, LD_PATTERN(J), J, NULL, &g);
+    ld_v g, Jv[LD_M * LD_N];
+    for (int e = 0; e < LD_M * LD_N; e++) Jv[e] = V_GATHER(J, e);
+    const ld_vm mX = lanes_eliminate(&L, &F->plan, LD_PATTERN(J), Jv, &g);
     for (int l = 0; l < LD_W; l++) {
         bad[l] = m[l], bad_X[l] = mX[l];
         for (int i = 0; i < LD_P; i++) x[l * LD_P + i] = bv[i][l];

@@ -72,12 +72,18 @@ def _kept(g) -> tuple:
     for (k, idx), e in zip(g.where, g.reduced):
         shape = g.shapes[k]
         stores.append((k, int(np.ravel_multi_index(tuple(int(i) for i in idx), shape)) if shape else 0, e))
-    used, repl = _symbols("\n".join(e for _, _, e in stores)), []
-    for sym, e in reversed(g.repl):
+    return stores, _reached(stores, g.repl)[0]
+
+
+def _reached(stores, repl) -> tuple:
+    """The subexpressions ``(symbol, text)`` of ``repl`` that ``stores`` read, in order, and every
+    name that those read."""
+    used, kept = _symbols("\n".join(e for *_, e in stores)), []
+    for sym, e in reversed(repl):
         if sym in used:
-            repl.append((sym, e))
+            kept.append((sym, e))
             used |= _symbols(e)
-    return stores, repl[::-1]
+    return kept[::-1], used
 
 
 def c_function(name: str, g, args: dict) -> str:
@@ -86,7 +92,7 @@ def c_function(name: str, g, args: dict) -> str:
     stores, repl = _kept(g)
     # only what the outputs read is computed or unpacked, and every argument is marked used, so
     # the source compiles under -Wall -Wextra -Werror (the exported library, loopdyn.io.export_c)
-    used = _symbols("\n".join([e for *_, e in stores] + [e for _, e in repl]))
+    used = _reached(stores, repl)[1]
     # a matrix is cleared through LD_CLEAR: on the sparse path (c_source) its zeros are written
     # once, when the work arrays are allocated, and each evaluation writes its nonzeros only
     body = _clear(g, "real") + [f"    const real {sym} = {e};" for sym, e in repl]
@@ -108,40 +114,44 @@ def _clear(g, real: str) -> list:
 # The dynamics' groups in the lanes of a vector (runtime.c: lanes_forward, lanes_inverse): a
 # group's expressions on LD_W samples at once, so the same operations in the same order lane by
 # lane, the one-sample group's results bit for bit; the sines and cosines of the coordinates (and
-# of their differences) from libm lane by lane before the arithmetic (a call inside it would
-# spill every vector it holds).  A group that calls another function than these gets a stub
-# that returns 0: the lanes then call the one-sample group sample by sample.  Group -> (the
-# guard its caller is built under, the number of outputs).
-LANE_GROUPS = {"dynamics": ("LD_LANES", 7), "dynamics_id": ("LD_ID_LANES", 4)}
+# of the subexpressions of coordinates alone) from libm lane by lane before the arithmetic (a call
+# inside it would spill every vector it holds), other calls lane by lane.  A group that calls
+# another function than these, or holds a whole number a double does not hold exactly (which the
+# vector types refuse to round), gets a stub that returns 0: the lanes then call the one-sample
+# group sample by sample.  Group -> the guard its caller is built under.
+LANE_GROUPS = {"dynamics": "LD_LANES", "dynamics_id": "LD_ID_LANES"}
 _LANE_CALLS = {"sin", "cos", "sqrt"}
 _ANGLE = re.compile(r"\b(sin|cos)\((_\w+)\)")
 _CALL = re.compile(r"\b([A-Za-z_]\w*)\(")
+_WHOLE = re.compile(r"(?<![\w.])\d+(?![\w.])")
 
 
 def _lanes_declaration(name: str) -> str:
-    outputs = ", ".join(f"ld_v *o{k}" for k in range(LANE_GROUPS[name][1]))
+    outputs = ", ".join(f"ld_v *o{k}" for k in range(_GROUPS[name][1]))
     return (f"LD_LANE_CODE LD_LINK int ld_{name}_v(const double *const *q, const double *const *u, const double *t, "
             f"const double *p, {outputs})")
 
 
 def _lanes_text(name: str, body: list) -> str:
     """The definition of ``ld_{name}_v`` with ``body``, under its guard."""
-    return "\n".join([f"#if {LANE_GROUPS[name][0]}", _lanes_declaration(name), "{", *body, "}", "#endif", ""])
+    return "\n".join([f"#if {LANE_GROUPS[name]}", _lanes_declaration(name), "{", *body, "}", "#endif", ""])
 
 
 def lanes_function(name: str, g, args: dict) -> str:
     """``ld_{name}_v``: the group ``g`` in the lanes (:data:`LANE_GROUPS`), or its stub."""
     stores, repl = _kept(g)
     texts = [e for *_, e in stores] + [e for _, e in repl]
-    if {c for text in texts for c in _CALL.findall(text)} - _LANE_CALLS or set(args) != set("qutp"):
-        outputs = [f"o{k}" for k in range(LANE_GROUPS[name][1])]
+    calls = {c for text in texts for c in _CALL.findall(text)}
+    whole = {int(x) for text in texts for x in _WHOLE.findall(text)}
+    if calls - _LANE_CALLS or set(args) != set("qutp") or any(x > 2 ** 53 for x in whole):
+        outputs = [f"o{k}" for k in range(_GROUPS[name][1])]
         return _lanes_text(name, [*(f"    (void){a};" for a in ("q", "u", "t", "p", *outputs)), "    return 0;"])
     # the angles: the coordinates, and the subexpressions of coordinates alone (q3 - q5), whose
     # sines and cosines the group reads, each as one sample's C text of q[l]
     index = {str(sym): i for i, sym in enumerate(args["q"])}
     of_q = {sym: re.sub(r"\b_\w+\b", lambda m: f"q[l][{index[m.group(0)]}]", e)
             for sym, e in repl if _symbols(e) <= set(index)}
-    of_q |= {name: f"q[l][{i}]" for name, i in index.items()}
+    of_q |= {coordinate: f"q[l][{i}]" for coordinate, i in index.items()}
     angles = sorted({m.group(2) for text in texts for m in _ANGLE.finditer(text) if m.group(2) in of_q},
                     key=lambda a: (a not in index, index.get(a, 0), a))
     at = {a: j for j, a in enumerate(angles)}
@@ -154,6 +164,8 @@ def lanes_function(name: str, g, args: dict) -> str:
         if not _symbols(text):                  # a constant, the same in every lane
             return f"V_SPLAT({text})"
         return _CALL.sub(lambda m: f"V_MAP({m.group(1)}, ", _ANGLE.sub(read, text))
+    stores = [(k, flat, vector(e)) for k, flat, e in stores]
+    repl, used = _reached(stores, [(sym, vector(e)) for sym, e in repl])     # an angle's argument may go
     lines = [f"    (void){a};" for a in ("q", "u", "t", "p")]
     if angles:
         n = len(angles)
@@ -161,13 +173,12 @@ def lanes_function(name: str, g, args: dict) -> str:
         for j, a in enumerate(angles):
             lines += [f"        const double a{j} = {of_q[a]};", f"        tr[{j}][l] = sin(a{j}), tr[{n + j}][l] = cos(a{j});"]
         lines += ["    }", "    memcpy(s, tr, sizeof tr);"]
-    used = _symbols("\n".join(vector(text) for text in texts))
     unpack = {"q": "V_GATHER(q, {i})", "u": "V_GATHER(u, {i})", "t": "((ld_v){{t[0], t[1], t[2], t[3]}})",
               "p": "V_SPLAT(p[{i}])"}
     for arg, syms in args.items():
         lines += [f"    const ld_v {sym} = {unpack[arg].format(i=i)};" for i, sym in enumerate(syms) if str(sym) in used]
-    lines += _clear(g, "ld_v") + [f"    const ld_v {sym} = {vector(e)};" for sym, e in repl]
-    lines += [f"    o{k}[{flat}] = {vector(e)};" for k, flat, e in stores]
+    lines += _clear(g, "ld_v") + [f"    const ld_v {sym} = {e};" for sym, e in repl]
+    lines += [f"    o{k}[{flat}] = {e};" for k, flat, e in stores]
     return _lanes_text(name, lines + ["    return 1;"])
 
 
@@ -404,11 +415,12 @@ def _source(title: str, dims, sparsity: list, functions: dict) -> str:
     if not units:                                              # the runtime changed shape: one unit only
         head.append("#if LD_UNIT\n#error this source has no units\n#endif")
     double = [*NATIVE_GROUPS, *SUBGROUPS]
+    lanes = LANE_GROUPS if _SPARSE in sparsity else ()       # (the lanes are the sparse path's)
     head += ["#define real double", "#define R(name) name", "#define REAL_EPSILON DBL_EPSILON", "#define LD_GROUP",
              "#define LD_INLINE LD_HOT", _PRECISION_HELPERS, "#if LD_UNIT == 0\n#define LD_LINK static\n#else\n#define LD_LINK LD_INTERNAL\n#endif",
-             "#if LD_UNIT < 2", *(functions[g] for g in double), *(functions[f"{g}_v"] for g in LANE_GROUPS),
+             "#if LD_UNIT < 2", *(functions[g] for g in double), *(functions[f"{g}_v"] for g in lanes),
              "#else", *(_prototype(functions[g]) for g in double),
-             *(f"#if {guard}\n{_lanes_declaration(g)};\n#endif" for g, (guard, _) in LANE_GROUPS.items()), "#endif",
+             *(f"#if {LANE_GROUPS[g]}\n{_lanes_declaration(g)};\n#endif" for g in lanes), "#endif",
              "#if LD_UNIT != 1", _KERNELS_BEGIN, chain, _KERNELS_END, "#endif",
              "#undef real", "#undef R", "#undef REAL_EPSILON", "#undef LD_GROUP", "#undef LD_LINK", "#undef LD_INLINE",
              # long double: in units 2 and 3 only for its types (its functions unused, so not compiled)

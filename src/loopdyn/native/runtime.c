@@ -165,7 +165,7 @@ typedef struct {
     ld_v band[SZ(LD_M * 3 * LD_M)], dinv[SZ(LD_M)], Y[SZ(LD_M * (LD_P + 1))], X[SZ(LD_M * (LD_P + 1))];
     ld_v sc[SZ(LD_M)], B[SZ(LD_N * LD_P)], r[LD_N], A[SZ(LD_P * LD_P)], tau[SZ(LD_P)], MB[SZ(LD_N * LD_P)];
     ld_v f[LD_N], d[LD_N], rest[LD_N];
-    ld_v Jv[SZ(LD_NNZ)];                       /* J's nonzeros in lanes, gathered once (pattern order) */
+    ld_v Jv[SZ(LD_NNZ)];                       /* J's nonzeros in pattern order (lanes_eliminate) */
     ld_vm piv[SZ(LD_M)], apiv[SZ(LD_P)];
     /* the one-sample group's outputs, sample by sample, where the group has no copy in the lanes */
     double M[LD_W][LD_N * LD_N], h[LD_W][LD_N], Q[LD_W][SZ(LD_N * LD_K)], J[LD_W][SZ(LD_M * LD_N)];
@@ -359,9 +359,10 @@ LD_LANE_CODE __attribute__((always_inline)) static inline void lanes_spread(ld_l
 }
 
 /* band_fill(), band_lu(), band_solve() and band_unpermute_max() of eliminate() without w for the
- * LD_W J's (pattern pat) in the lanes: X, *growth per lane; the lanes that failed as a mask */
+ * LD_W J's in the lanes (laid out as the one-sample group's, pattern pat): X, *growth per lane;
+ * the lanes that failed as a mask */
 LD_LANE_CODE static ld_vm lanes_eliminate(ld_lanes_t *L, const ld_plan_t *P, const ld_pattern_t *pat,
-                                          const double *const *J, const ld_v *Jg, ld_v *growth)
+                                          const ld_v *J, ld_v *growth)
 {
     const int rows = LD_M, nind = LD_P, cols = nind + 1, kl = P->kl, w = P->kl + P->ku, st = P->ld - 1;
     ld_v *restrict band = L->band, *restrict Y = L->Y;
@@ -371,8 +372,8 @@ LD_LANE_CODE static ld_vm lanes_eliminate(ld_lanes_t *L, const ld_plan_t *P, con
     for (int i = 0; i < rows; i++) {
         ld_v big = V_ALL(0.0);
         for (int e = pat->ptr[i]; e < pat->ptr[i + 1]; e++) {
-            const int at = i * LD_N + pat->col[e];
-            big = V_MAX(V_ABS(L->Jv[e] = Jg ? Jg[at] : V_GATHER(J, at)), big);
+            const ld_v x = V_ABS(L->Jv[e] = J[i * LD_N + pat->col[e]]);
+            big = V_MAX(x, big);
         }
         const ld_v sc = L->sc[i] = V_SEL(big > 0.0, 1.0 / big, V_ALL(1.0));
         for (int e = pat->ptr[i]; e < pat->ptr[i + 1]; e++) {
@@ -516,7 +517,7 @@ LD_LANE_ENTRY int lanes_forward(ld_work_t *w, ld_lanes_t *L, int s, const double
     }
     if (!plan_fits(P, pj, LD_M, ind_u, dep_u)) plan_make(P, pj, LD_M, ind_u, dep_u);
     ld_v g;
-    ld_vm bad = lanes_eliminate(L, P, pj, NULL, L->Jg, &g);
+    ld_vm bad = lanes_eliminate(L, P, pj, L->Jg, &g);
     if (v_any(bad)) return LD_FAILED;
     lanes_spread(L, ind_u, dep_u);
     const ld_v *B = L->B;
@@ -600,7 +601,7 @@ LD_LANE_ENTRY int lanes_inverse(ld_id_work_t *w, ld_lanes_t *L, int s, const dou
     }
     if (!plan_fits(P, pj, LD_M, ind_u, dep_u)) plan_make(P, pj, LD_M, ind_u, dep_u);
     ld_v growth;
-    ld_vm bad = lanes_eliminate(L, P, pj, NULL, L->Jg, &growth);
+    ld_vm bad = lanes_eliminate(L, P, pj, L->Jg, &growth);
     bad |= ~(growth < growth_limit);
     if (v_any(bad)) return LD_FAILED;
     const ld_v sign_j = lanes_sign(P->sign, LD_M, L->piv, L->band + P->kl, P->ld);

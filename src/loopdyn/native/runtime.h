@@ -41,11 +41,12 @@
 #endif
 
 /* LD_W samples at a time in the lanes of a vector (GCC, AVX2; the sparse path; runtime.c): the
- * types here, where unit 1's inverse dynamics group in the lanes (codegen) sees them too */
-#if LD_SPARSE && LD_M && defined(LD_THREADS) && defined(__GNUC__) && !defined(__clang__) && \
-    (defined(__x86_64__) || defined(__i386__))
+ * types here, where unit 1's dynamics groups in the lanes (codegen) see them too.  x86-64 only:
+ * elsewhere scalar double arithmetic need not be the lanes' (x87) */
+#if LD_SPARSE && LD_M && defined(LD_THREADS) && defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
 #define LD_LANES 1
-#define LD_ID_LANES (LD_K == LD_P && LD_P <= 3)  /* the ID's too (beyond p = 3 its condition takes the LU inverse) */
+/* the ID's too (beyond p = 3 its condition takes the LU inverse; p = 0 has none) */
+#define LD_ID_LANES (LD_K == LD_P && LD_P >= 1 && LD_P <= 3)
 #define LD_W 4
 #define LD_LANE_CODE __attribute__((target("avx2")))
 /* aligned as a double: the work arrays come from calloc (16 bytes), the loads are unaligned ones */
@@ -54,7 +55,9 @@ typedef long long ld_vm __attribute__((vector_size(8 * LD_W), aligned(8)));
 #define V_ALL(x) ((ld_v){0} + (x))
 #define V_SPLAT(x) ((ld_v){(x), (x), (x), (x)})        /* (V_ALL turns a -0 into +0) */
 #define V_GATHER(arrays, at) ((ld_v){(arrays)[0][at], (arrays)[1][at], (arrays)[2][at], (arrays)[3][at]})
-#define V_MAP(f, x) ({ const ld_v x_ = (x); (ld_v){f(x_[0]), f(x_[1]), f(x_[2]), f(x_[3])}; })
+/* f lane by lane; x may be a constant (sqrt(2) inside an expression), which the product makes a
+ * vector exactly */
+#define V_MAP(f, x) ({ const ld_v x_ = (x) * V_SPLAT(1.0); (ld_v){f(x_[0]), f(x_[1]), f(x_[2]), f(x_[3])}; })
 #endif
 
 #define LD_NEWTON_AIM 1e-3         /* the integrator's Newton aims this far below its tolerance */
