@@ -183,7 +183,8 @@ def lanes_function(name: str, g, args: dict) -> str:
 
 
 def c_functions(name: str, g, args: dict) -> dict:
-    """:func:`c_function` of a group and of its :data:`SUBGROUPS`, by name."""
+    """:func:`c_function` of a group and of its :data:`SUBGROUPS`, by name, and the copies in the
+    lanes (:func:`lanes_function`, ``"<name>_v"``) of those in :data:`LANE_GROUPS`."""
     out = {name: c_function(name, g, args)}
     if name in LANE_GROUPS:
         out[f"{name}_v"] = lanes_function(name, g, args)

@@ -117,7 +117,9 @@ static int in_blocks(ld_block_fn fn, const void *args, int N, int T, int align, 
  * same arithmetic in the same order as the one-sample code, lane by lane, with its branches as
  * selects: the row swaps of each lane's own pivots, and the terms the one-sample code skips where
  * a multiplier is zero kept out lane by lane (computed, x - 0 y would turn a -0 into +0, or an
- * inf into NaN).  The results are those of the one-sample code bit for bit (tests/test_native.py).  A group of samples with any lane
+ * inf into NaN).  The dynamics group runs in the lanes too, as its copy on vectors (codegen's
+ * lanes_function; the group sample by sample where it has none).  The results are those of the
+ * one-sample code bit for bit (tests/test_native.py).  A group of samples with any lane
  * off the one-sample code's usual way (a singular or degenerate Ĵ, a growth or a condition past
  * its limit, a non-finite τ, a BᵀQ whose condition needs the LU inverse) is done again one
  * sample at a time, which then reports it as always.  On a processor without AVX2 (asked at
