@@ -142,18 +142,14 @@ def test_the_groups_in_the_lanes_and_the_groups_per_sample_give_the_same_bytes(r
     it cannot copy (another function than sin, cos, sqrt) gets a stub, and the lanes then call
     the group sample by sample.  Both ways, and one sample at a time, must give the same bytes:
     the 2RSS+PPaP's library against one built with the stubs in place of its copies."""
-    from types import SimpleNamespace
-
     from loopdyn.native import codegen
     from loopdyn.native.library import Library
     mech, model = rss
-    source, none = model.c_source, SimpleNamespace(where=[], reduced=[], shapes=[], repl=[])
+    source = model.c_source
     for name in codegen.LANE_GROUPS:
-        copy = codegen.lanes_function(name, none, {})
-        start = source.index(copy.split("\n")[0] + "\n" + codegen._lanes_declaration(name))
-        end = source.index("\n#endif\n", start) + len("\n#endif\n")
+        start, end = _lanes_copy(source, name)
         assert "return 1;" in source[start:end]                   # the model's groups are copied
-        source = source[:start] + copy + source[end:]
+        source = source[:start] + codegen.lanes_stub(name) + source[end:]
     stubs = Library(model, build(source)).bind(model._p)
     traj = ld.Trajectory.from_spec(mech.trajectories["reference"], mech.t)
     t = np.linspace(0, 1, 203)
@@ -161,14 +157,25 @@ def test_the_groups_in_the_lanes_and_the_groups_per_sample_give_the_same_bytes(r
     ind = default_independent(model, kin.q[0])
     dep = complement(model.n, ind)
     tau = np.random.default_rng(2).normal(size=(len(t), model.k))
-    runs = []
-    for lib, lanes in ((native(model), "1"), (stubs, "1"), (native(model), "0")):
-        monkeypatch.setenv("LOOPDYN_LANES", lanes)
-        ID = lib.inverse_dynamics(t, kin.q, kin.u, kin.ud, ind, dep, 1e6, threads=1)
-        FD = lib.forward_dynamics(t, kin.q, kin.u, tau, ind, dep, threads=1)
-        assert ID[0] == FD[0] == "ok"
-        runs.append([a.tobytes() for a in (*ID[1:3], *ID[4:], *FD[1:3])])
+    batch = (t, kin.q, kin.u, kin.ud, tau, ind, dep, 1e6)
+    runs = [_batch_bytes(lib, monkeypatch, lanes, *batch)
+            for lib, lanes in ((native(model), "1"), (stubs, "1"), (native(model), "0"))]
     assert runs[0] == runs[1] == runs[2]
+
+
+def _lanes_copy(source, name) -> tuple:
+    """Where the group ``name``'s copy in the lanes is in ``source``: (start, end), its guard included."""
+    start = source.rindex("\n#if ", 0, source.index(f"int ld_{name}_v(")) + 1
+    return start, source.index("\n#endif\n", start) + len("\n#endif\n")
+
+
+def _batch_bytes(lib, monkeypatch, lanes, t, q, u, ud, tau, ind, dep, limit) -> list:
+    """The bytes of a batched ID and RHS on one thread, with ``$LOOPDYN_LANES`` = ``lanes``."""
+    monkeypatch.setenv("LOOPDYN_LANES", lanes)
+    ID = lib.inverse_dynamics(t, q, u, ud, ind, dep, limit, threads=1)
+    FD = lib.forward_dynamics(t, q, u, tau, ind, dep, threads=1)
+    assert ID[0] == FD[0] == "ok"
+    return [a.tobytes() for a in (*ID[1:3], *ID[4:], *FD[1:3])]
 
 
 @pytest.mark.parametrize("whole", [2, 2 ** 53 + 1])
@@ -186,21 +193,14 @@ def test_the_groups_in_the_lanes_with_calls_constants_and_time(whole, monkeypatc
                         + sp.Integer(whole) * q["phi2"],
                         sp.sin(1) * u["phi2"] + sp.cos(q["phi1"] + mech.t) * sp.sqrt(sp.sin(q["phi3"]) ** 2 + 1), 0))
     model = ld.compile(ld.derive(mech))
-    copy = model.c_source[model.c_source.index("int ld_dynamics_v("):]
-    copy = copy[:copy.index("\n#endif")]
+    copy = model.c_source[slice(*_lanes_copy(model.c_source, "dynamics"))]
     assert ("V_MAP(sqrt, " in copy and "return 1;" in copy) if whole == 2 else "return 0;" in copy
     ind, states = _random_states(model, 11)
     dep = complement(model.n, ind)
     t = np.linspace(0.0, 1.0, len(states))
     Q, U, tau = (np.array([s[i] for s in states]) for i in range(3))
     ud = np.random.default_rng(4).normal(size=Q.shape)
-    lib, runs = native(model), []
-    for lanes in ("1", "0"):
-        monkeypatch.setenv("LOOPDYN_LANES", lanes)
-        ID = lib.inverse_dynamics(t, Q, U, ud, ind, dep, 1e9, threads=1)
-        FD = lib.forward_dynamics(t, Q, U, tau, ind, dep, threads=1)
-        assert ID[0] == FD[0] == "ok"
-        runs.append([a.tobytes() for a in (*ID[1:3], *ID[4:], *FD[1:3])])
+    runs = [_batch_bytes(native(model), monkeypatch, lanes, t, Q, U, ud, tau, ind, dep, 1e9) for lanes in ("1", "0")]
     assert runs[0] == runs[1]
 
 

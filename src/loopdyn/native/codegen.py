@@ -137,6 +137,12 @@ def _lanes_text(name: str, body: list) -> str:
     return "\n".join([f"#if {LANE_GROUPS[name]}", _lanes_declaration(name), "{", *body, "}", "#endif", ""])
 
 
+def lanes_stub(name: str) -> str:
+    """``ld_{name}_v`` that returns 0: the lanes call the one-sample group (and unit 2's text)."""
+    outputs = [f"o{k}" for k in range(_GROUPS[name][1])]
+    return _lanes_text(name, [*(f"    (void){a};" for a in ("q", "u", "t", "p", *outputs)), "    return 0;"])
+
+
 def lanes_function(name: str, g, args: dict) -> str:
     """``ld_{name}_v``: the group ``g`` in the lanes (:data:`LANE_GROUPS`), or its stub."""
     stores, repl = _kept(g)
@@ -144,8 +150,7 @@ def lanes_function(name: str, g, args: dict) -> str:
     calls = {c for text in texts for c in _CALL.findall(text)}
     whole = {int(x) for text in texts for x in _WHOLE.findall(text)}
     if calls - _LANE_CALLS or set(args) != set("qutp") or any(x > 2 ** 53 for x in whole):
-        outputs = [f"o{k}" for k in range(_GROUPS[name][1])]
-        return _lanes_text(name, [*(f"    (void){a};" for a in ("q", "u", "t", "p", *outputs)), "    return 0;"])
+        return lanes_stub(name)
     # the angles: the coordinates, and the subexpressions of coordinates alone (q3 - q5), whose
     # sines and cosines the group reads, each as one sample's C text of q[l]
     index = {str(sym): i for i, sym in enumerate(args["q"])}
@@ -363,8 +368,7 @@ def runtime_unit(n: int, m: int, m_h: int, k: int, sparsity: list | None = None)
     ``sparsity``: a sparse model's lines of :func:`_sparsity` (its patterns); None the dense path's,
     whose patterns the preprocessor drops."""
     lines = sparsity or _sparsity(SimpleNamespace(n=n, m=m, m_h=m_h), None)
-    none = SimpleNamespace(where=[], reduced=[], shapes=[], repl=[])
-    stubs = {g: _stub(g) for g in _GROUPS} | {f"{g}_v": lanes_function(g, none, {}) for g in LANE_GROUPS}
+    stubs = {g: _stub(g) for g in _GROUPS} | {f"{g}_v": lanes_stub(g) for g in LANE_GROUPS}
     return _source("the runtime", (n, m, m_h, k), lines, stubs)
 
 

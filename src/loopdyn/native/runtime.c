@@ -448,8 +448,19 @@ LD_LANE_CODE LD_MAYBE_UNUSED static ld_v lanes_sign(double sign, int n, const ld
     return out;
 }
 
+/* mv() in the lanes: out = A x + add (add NULL: 0), A LD_N x LD_N laid out as the group's (pattern pat) */
+LD_LANE_CODE __attribute__((always_inline)) static inline void lanes_mv(const ld_pattern_t *pat, const ld_v *A, const ld_v *x,
+                                                                        const ld_v *add, ld_v *out)
+{
+    for (int i = 0; i < LD_N; i++) {
+        ld_v v = add ? add[i] : V_ALL(0.0);
+        for (int e = pat->ptr[i]; e < pat->ptr[i + 1]; e++) v += A[i * LD_N + pat->col[e]] * x[pat->col[e]];
+        out[i] = v;
+    }
+}
+
 /* null_solve() in the lanes: u̇ = B a + d̄ from f (LD_N) and ρ (LD_M), with L's factors of Ĵ, B in
- * L->B and BᵀMB factored in L->A (the M of each lane: M[l]) */
+ * L->B and BᵀMB factored in L->A (M in L->Mg) */
 LD_LANE_CODE static void lanes_null_solve(ld_lanes_t *L, const ld_plan_t *P, const int *ind_u, const int *dep_u,
                                           const ld_v *f, const ld_v *rho, ld_v *out)
 {
@@ -460,11 +471,8 @@ LD_LANE_CODE static void lanes_null_solve(ld_lanes_t *L, const ld_plan_t *P, con
     lanes_band_solve(L, P, y, 1, 1);
     for (int j = 0; j < LD_P; j++) L->d[ind_u[j]] = V_ALL(0.0);
     for (int k = 0; k < LD_M; k++) L->d[dep_u[P->order[k]]] = y[k];
-    for (int i = 0; i < LD_N; i++) {                               /* f - M d̄ */
-        ld_v v = V_ALL(0.0);
-        for (int e = pm->ptr[i]; e < pm->ptr[i + 1]; e++) v += L->Mg[i * LD_N + pm->col[e]] * L->d[pm->col[e]];
-        L->rest[i] = f[i] - v;
-    }
+    lanes_mv(pm, L->Mg, L->d, NULL, L->rest);                     /* f - M d̄ */
+    for (int i = 0; i < LD_N; i++) L->rest[i] = f[i] - L->rest[i];
     for (int r = 0; r < LD_P; r++) {                               /* a = Bᵀ (f - M d̄), BᵀMB a = it */
         ld_v v = V_ALL(0.0);
         for (int i = 0; i < LD_N; i++) {
@@ -481,24 +489,24 @@ LD_LANE_CODE static void lanes_null_solve(ld_lanes_t *L, const ld_plan_t *P, con
     }
 }
 
+/* the nonzeros (pattern pat, rows x cols) of the LD_W samples' matrices src[l] into dst, laid out alike */
+#define LANES_TAKE(dst, src, pat, rows, cols)                                                          \
+    for (int i_ = 0; i_ < (rows); i_++)                                                                \
+        for (int e_ = (pat)->ptr[i_]; e_ < (pat)->ptr[i_ + 1]; e_++)                                   \
+            (dst)[i_ * (cols) + (pat)->col[e_]] = V_GATHER(src, i_ * (cols) + (pat)->col[e_])
+
 /* The one-sample group's outputs in L->M .. L->wk (of the dynamics group if all, else of the
  * inverse dynamics': M, h, Q, J) into the lanes' Mg .. wkg, their nonzeros */
 LD_LANE_CODE static void lanes_groups(ld_lanes_t *L, int all)
 {
-    const ld_pattern_t *pj = LD_PATTERN(J), *pm = LD_PATTERN(M), *pq = LD_PATTERN(Q), *pv = LD_PATTERN(V);
-    for (int i = 0; i < LD_N; i++) {
-        L->hg[i] = V_GATHER(L->h, i);
-        for (int e = pm->ptr[i]; e < pm->ptr[i + 1]; e++) L->Mg[i * LD_N + pm->col[e]] = V_GATHER(L->M, i * LD_N + pm->col[e]);
-        for (int e = pq->ptr[i]; e < pq->ptr[i + 1]; e++) L->Qg[i * SZ(LD_K) + pq->col[e]] = V_GATHER(L->Q, i * SZ(LD_K) + pq->col[e]);
-        if (all) {
-            L->wkg[i] = V_GATHER(L->wk, i);
-            for (int e = pv->ptr[i]; e < pv->ptr[i + 1]; e++) L->Vg[i * LD_N + pv->col[e]] = V_GATHER(L->V, i * LD_N + pv->col[e]);
-        }
-    }
-    for (int i = 0; i < LD_M; i++) {
-        if (all) L->biasg[i] = V_GATHER(L->bias, i);
-        for (int e = pj->ptr[i]; e < pj->ptr[i + 1]; e++) L->Jg[i * LD_N + pj->col[e]] = V_GATHER(L->J, i * LD_N + pj->col[e]);
-    }
+    for (int i = 0; i < LD_N; i++) L->hg[i] = V_GATHER(L->h, i);
+    LANES_TAKE(L->Mg, L->M, LD_PATTERN(M), LD_N, LD_N);
+    LANES_TAKE(L->Qg, L->Q, LD_PATTERN(Q), LD_N, SZ(LD_K));
+    LANES_TAKE(L->Jg, L->J, LD_PATTERN(J), LD_M, LD_N);
+    if (!all) return;
+    for (int i = 0; i < LD_N; i++) L->wkg[i] = V_GATHER(L->wk, i);
+    for (int i = 0; i < LD_M; i++) L->biasg[i] = V_GATHER(L->bias, i);
+    LANES_TAKE(L->Vg, L->V, LD_PATTERN(V), LD_N, LD_N);
 }
 
 /* forward_dynamics() in the lanes: accelerations_null() with B made there, and its refinement where
@@ -556,11 +564,8 @@ LD_LANE_ENTRY int lanes_forward(ld_work_t *w, ld_lanes_t *L, int s, const double
     ld_vm active = g > LD_REFINE_ABOVE;                            /* the refinement, lane by lane */
     ld_v last = V_ALL(INFINITY);
     for (int it = 0; it < LD_REFINE && v_any(active); it++) {
-        for (int i = 0; i < LD_N; i++) {                           /* [f - M u̇; -bias - J u̇] */
-            ld_v v = V_ALL(0.0);
-            for (int e = pm->ptr[i]; e < pm->ptr[i + 1]; e++) v += L->Mg[i * LD_N + pm->col[e]] * out[pm->col[e]];
-            res[i] = L->f[i] - v;
-        }
+        lanes_mv(pm, L->Mg, out, NULL, res);                       /* [f - M u̇; -bias - J u̇] */
+        for (int i = 0; i < LD_N; i++) res[i] = L->f[i] - res[i];
         for (int i = 0; i < LD_M; i++) {
             ld_v v = -L->biasg[i];
             for (int e = pj->ptr[i]; e < pj->ptr[i + 1]; e++) v -= L->Jv[e] * out[pj->col[e]];
@@ -575,13 +580,11 @@ LD_LANE_ENTRY int lanes_forward(ld_work_t *w, ld_lanes_t *L, int s, const double
     }
     for (int i = 0; i < LD_N; i++) bad |= V_BAD(out[i]);
     if (v_any(bad)) return LD_FAILED;
-    ld_v uv[LD_N];
+    ld_v uv[LD_N], qdv[LD_N];
     for (int c = 0; c < LD_N; c++) uv[c] = V_GATHER(us, c);
-    for (int i = 0; i < LD_N; i++) {                               /* mv(): q̇ = V u + wk */
-        ld_v v = L->wkg[i];
-        for (int e = pv->ptr[i]; e < pv->ptr[i + 1]; e++) v += L->Vg[i * LD_N + pv->col[e]] * uv[pv->col[e]];
-        for (int l = 0; l < LD_W; l++) ud[(s + l) * LD_N + i] = out[i][l], qd[(s + l) * LD_N + i] = v[l];
-    }
+    lanes_mv(pv, L->Vg, uv, L->wkg, qdv);                         /* q̇ = V u + wk */
+    for (int l = 0; l < LD_W; l++)
+        for (int i = 0; i < LD_N; i++) ud[(s + l) * LD_N + i] = out[i][l], qd[(s + l) * LD_N + i] = qdv[i][l];
     return LD_OK;
 }
 
@@ -610,11 +613,7 @@ LD_LANE_ENTRY int lanes_inverse(ld_id_work_t *w, ld_lanes_t *L, int s, const dou
     lanes_spread(L, ind_u, dep_u);
     ld_v udv[LD_N];
     for (int c = 0; c < LD_N; c++) udv[c] = V_GATHER(uds, c);
-    for (int i = 0; i < LD_N; i++) {                               /* mv(): r = h + M u̇ */
-        ld_v v = L->hg[i];
-        for (int e = pm->ptr[i]; e < pm->ptr[i + 1]; e++) v += L->Mg[i * LD_N + pm->col[e]] * udv[pm->col[e]];
-        L->r[i] = v;
-    }
+    lanes_mv(pm, L->Mg, udv, L->hg, L->r);                        /* r = h + M u̇ */
     for (int r = 0; r < LD_P; r++) {                               /* project_rows(): BᵀQ and Bᵀr */
         ld_v v = V_ALL(0.0), acc[SZ(LD_K)];
         for (int c = 0; c < LD_P; c++) acc[c] = V_ALL(0.0);
