@@ -145,6 +145,8 @@ def converged(f, Phi, tol):
     a bool for one configuration (f (m,), Phi (m, n)), (N,) for a batch; in any dtype.
 
     The same test as the compiled runtime's newton()."""
+    if np.ndim(f) == 1 and not np.sqrt(np.sum(f * f)) <= tol:
+        return False            # one configuration, and |f| decides: the row sizes are not needed
     size = np.abs(Phi).max(axis=-1, initial=0)
     ok = (np.sqrt(np.sum(f * f, axis=-1)) <= tol) & ((np.abs(f) / np.where(size > 0, size, 1)).max(axis=-1, initial=0) <= tol)
     return bool(ok) if np.ndim(ok) == 0 else ok

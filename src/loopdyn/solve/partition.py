@@ -5,6 +5,7 @@ of it per sample (batched over a leading axis), never from a symbolic inverse.
 """
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -109,9 +110,15 @@ def best_dependent(J: np.ndarray, m: int) -> list:
     if m == 0:
         return []
     A = np.asarray_chkfinite(J, dtype=float)
-    lwork = int(scipy.linalg.lapack.dgeqp3(A, lwork=-1)[3][0])    # the workspace scipy.linalg.qr asks for:
-    jpvt = scipy.linalg.lapack.dgeqp3(A, lwork=lwork)[1]           # with less, LAPACK pivots unblocked
+    jpvt = scipy.linalg.lapack.dgeqp3(A, lwork=_qp3_work(*A.shape))[1]
     return sorted(int(i) - 1 for i in jpvt[:m])
+
+
+@functools.lru_cache(maxsize=64)
+def _qp3_work(rows: int, cols: int) -> int:
+    """The workspace that ``scipy.linalg.qr`` asks geqp3 for (with less, LAPACK pivots unblocked),
+    which depends on the shape alone."""
+    return int(scipy.linalg.lapack.dgeqp3(np.zeros((rows, cols)), lwork=-1)[3][0])
 
 
 def best_independent(J: np.ndarray, m: int) -> list:
