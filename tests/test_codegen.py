@@ -180,7 +180,7 @@ def test_scalar_batched_and_extended_variants_agree(symbolic):
 
 
 # Calls the generated dynamics group in double and in long double (the copy the runtime uses
-# near singular positions), both static in the library, and writes the 7 outputs one after another;
+# near singular positions), both static in the library, after the table of its angles (ld_trig), and writes the 7 outputs one after another;
 # the outputs start zeroed, as the runtime's work arrays (on the sparse path the groups write only
 # their matrices' nonzeros).
 _PROBE = """
@@ -188,13 +188,16 @@ void probe(const double *q, const double *u, double t, const double *p, double *
 {
     enum { S = 64 };
     double o[7][S];
-    long double ox[7][S], qx[LD_N], ux[LD_N];
+    long double ox[7][S], qx[LD_N], ux[LD_N], trx[2 * LD_N];
+    double tr[2 * LD_N];
     memset(o, 0, sizeof o);
     memset(ox, 0, sizeof ox);
     const int size[7] = {LD_N * LD_N, LD_N, LD_N * LD_K, LD_M * LD_N, LD_M, LD_N * LD_N, LD_N};
     for (int i = 0; i < LD_N; i++) { qx[i] = q[i]; ux[i] = u[i]; }
-    ld_dynamics(q, u, t, p, o[0], o[1], o[2], o[3], o[4], o[5], o[6]);
-    ld_dynamics_x(qx, ux, t, p, ox[0], ox[1], ox[2], ox[3], ox[4], ox[5], ox[6]);
+    ld_trig(q, tr);
+    ld_trig_x(qx, trx);
+    ld_dynamics(tr, q, u, t, p, o[0], o[1], o[2], o[3], o[4], o[5], o[6]);
+    ld_dynamics_x(trx, qx, ux, t, p, ox[0], ox[1], ox[2], ox[3], ox[4], ox[5], ox[6]);
     for (int k = 0, n = 0; k < 7; n += size[k++])
         for (int i = 0; i < size[k]; i++) { out[n + i] = o[k][i]; out_x[n + i] = (double)ox[k][i]; }
 }

@@ -659,7 +659,7 @@ LD_KERNEL static void R(null_solve)(R(ld_work_t) *work, const R(ld_factor_t) *F,
  * BᵀMB), the stacked LU's like g (the 2RSS+PPaP at g = 1e8: 1.6e-5 relative unrefined, 2e-12
  * refined, the dense path's stacked LU 1e-11).  F: the factors of Ĵ that B was made from, g its
  * growth (both ignored when B is NULL: made here). */
-LD_KERNEL static int R(accelerations_null)(R(ld_work_t) *work, const real *q, const real *u, real t, const real *tau,
+LD_KERNEL static int R(accelerations_null)(R(ld_work_t) *work, const real *tr, const real *q, const real *u, real t, const real *tau,
                                  const int *ind_u, const int *dep_u, const real *B, const R(ld_factor_t) *F,
                                  real g, real *qd, real *ud)
 {
@@ -669,7 +669,7 @@ LD_KERNEL static int R(accelerations_null)(R(ld_work_t) *work, const real *q, co
     real *restrict MB = work->acc.MB, *restrict res = work->acc.res, *restrict rho = work->acc.rho;
     real *restrict du = work->acc.du, scratch[SZ(LD_P)];
     const ld_pattern_t *pm = LD_PATTERN(M), *pj = LD_PATTERN(J);
-    R(ld_dynamics)(q, u, t, work->p, M, h, Q, J, bias, V, wk);
+    R(ld_dynamics)(tr, q, u, t, work->p, M, h, Q, J, bias, V, wk);
     if (!B) {
         if (R(eliminate)(pj, LD_M, J, NULL, ind_u, dep_u, X, &g, &work->acc.F)) return LD_SINGULAR;
         R(spread)(X, ind_u, dep_u, Bs, NULL);
@@ -714,14 +714,15 @@ LD_KERNEL static int R(accelerations_null)(R(ld_work_t) *work, const real *q, co
 #endif
 
 /* u̇ from the stacked system [BᵀM; J] u̇ = [Bᵀ(Qτ - h); -(J̇u + ẇ)] (eq. 20), and q̇ = V u + wk.
- * B (LD_N x LD_P) of the partition ind_u/dep_u at the state, or NULL to form it here; F the
- * factors of Ĵ B was made from and g its growth proxy (read on the sparse path only). */
-static int R(accelerations)(R(ld_work_t) *work, const real *q, const real *u, real t, const real *tau,
+ * tr: the sines and cosines of q (R(ld_trig)); B (LD_N x LD_P) of the partition ind_u/dep_u at
+ * the state, or NULL to form it here; F the factors of Ĵ B was made from and g its growth proxy
+ * (read on the sparse path only). */
+static int R(accelerations)(R(ld_work_t) *work, const real *tr, const real *q, const real *u, real t, const real *tau,
                             const int *ind_u, const int *dep_u, const real *B, const R(ld_factor_t) *F, real g,
                             real *qd, real *ud)
 {
 #if LD_SPARSE
-    return R(accelerations_null)(work, q, u, t, tau, ind_u, dep_u, B, F, g, qd, ud);
+    return R(accelerations_null)(work, tr, q, u, t, tau, ind_u, dep_u, B, F, g, qd, ud);
 #else
     (void)F, (void)g;
     real *restrict M = work->acc.M, *restrict h = work->acc.h, *restrict Q = work->acc.Q, *restrict J = work->acc.J;
@@ -730,7 +731,7 @@ static int R(accelerations)(R(ld_work_t) *work, const real *q, const real *u, re
     real *restrict Bs = work->acc.B, *restrict A = work->acc.A;
     real *restrict f = work->acc.f;
     int *piv = work->acc.piv;
-    R(ld_dynamics)(q, u, t, work->p, M, h, Q, J, bias, V, wk);
+    R(ld_dynamics)(tr, q, u, t, work->p, M, h, Q, J, bias, V, wk);
     if (!B) {
         if (LD_M && R(eliminate)(LD_PATTERN(J), LD_M, J, NULL, ind_u, dep_u, X, NULL, &work->acc.F)) return LD_SINGULAR;
         R(spread)(X, ind_u, dep_u, Bs, NULL);
@@ -835,7 +836,7 @@ static int R(evaluate)(const ld_rhs_t *c, R(ld_work_t) *work, real t, const real
     real *restrict J = work->eval.J, *restrict w = work->eval.w, *restrict V = work->eval.V;
     real *restrict wk = work->eval.wk, *restrict X = work->eval.X;
     real *restrict B = work->eval.B, *restrict d = work->eval.d, *restrict ud = work->eval.ud;
-    real *restrict tau = work->eval.tau, res, g = 0.0;
+    real *restrict tau = work->eval.tau, res, g = 0.0, tr[2 * LD_N];
     R(ld_factor_t) *F = &work->eval.F;
     for (int j = 0; j < LD_NQ; j++) q[c->ind_q[j]] = y[j];
     /* Newton's tolerance follows the precision: its leftover is what the window amplifies */
@@ -847,8 +848,9 @@ static int R(evaluate)(const ld_rhs_t *c, R(ld_work_t) *work, real t, const real
     }
     memset(d, 0, sizeof(real) * LD_N);
     *shrink = 1.0;
+    R(ld_trig)(q, tr);                  /* for the velocity and the dynamics groups, at the same q */
     if (LD_M) {
-        R(ld_velocity)(q, t, work->p, J, w, V, wk);
+        R(ld_velocity)(tr, q, t, work->p, J, w, V, wk);
         if (R(eliminate)(LD_PATTERN(J), LD_M, J, w, c->ind_u, c->dep_u, X, &g, F)) return LD_SINGULAR;
         real lo = F->sc[0], hi = F->sc[0];
         for (int i = 1; i < LD_M; i++) {          /* the scales are finite (row_scale, band_fill) */
@@ -871,7 +873,7 @@ static int R(evaluate)(const ld_rhs_t *c, R(ld_work_t) *work, real t, const real
         if (ld_inputs(c, work->law, (double)t, qs, us, taus)) return LD_SINGULAR;
         for (int j = 0; j < LD_K; j++) tau[j] = taus[j];
     }
-    if (R(accelerations)(work, q, u, t, tau, c->ind_u, c->dep_u, B, F, g, qd, ud)) return LD_SINGULAR;
+    if (R(accelerations)(work, tr, q, u, t, tau, c->ind_u, c->dep_u, B, F, g, qd, ud)) return LD_SINGULAR;
     *growth = (double)g;
     for (int j = 0; j < LD_NQ; j++) dy[j] = qd[c->ind_q[j]];
     for (int j = 0; j < LD_P; j++) dy[LD_NQ + j] = ud[c->ind_u[j]];

@@ -40,12 +40,18 @@ from types import SimpleNamespace
 import numpy as np
 
 NATIVE_GROUPS = ("position", "velocity", "bias", "dynamics")
-PRECISE_GROUPS = ("position", "position_f", "velocity", "dynamics")   # the ones chain.c evaluates
+PRECISE_GROUPS = ("position", "position_f", "trig", "velocity", "dynamics")   # the ones chain.c evaluates
 # Groups printed again with their first outputs only, for a caller that reads no more: name ->
 # (group, outputs).  The inverse dynamics reads M, h, Q and J of the dynamics group; without J̇u + ẇ,
 # V and wk its C compiler drops what only those need (2RSS+PPaP ID 0.95-0.97x).  The integrator's
 # Newton takes chord steps on Φ alone (chain.c newton()).
 SUBGROUPS = {"dynamics_id": ("dynamics", 4), "position_f": ("position", 1)}
+# Groups that read the sines and cosines of the coordinates from a table, ``tr[i]`` = sin q_i and
+# ``tr[LD_N + i]`` = cos q_i, which the group ``ld_trig`` fills: the integrator's evaluation calls the
+# velocity and the dynamics groups at the same q, and libm's sincos was a quarter of its time
+# (33 angles an evaluation on the 2RSS+PPaP, 7 of them twice).  The same libm values, so the same
+# numbers bit for bit.  (The position groups are called at a new q each time: they keep their own.)
+TABLE_GROUPS = ("velocity", "dynamics", "dynamics_id")
 
 
 # The helpers the shared printer (loopdyn.compile._Printer) calls where Python and C have no
@@ -88,8 +94,17 @@ def _reached(stores, repl) -> tuple:
 
 def c_function(name: str, g, args: dict) -> str:
     """One group (a :class:`loopdyn.compile._Reduced`, printed in the subset shared by Python
-    and C) as a C function."""
+    and C) as a C function; one of :data:`TABLE_GROUPS` reads its angles from ``tr``."""
     stores, repl = _kept(g)
+    if name in TABLE_GROUPS:
+        index = {str(sym): i for i, sym in enumerate(args["q"])}
+
+        def table(text):
+            return _ANGLE.sub(lambda m: m.group(0) if m.group(2) not in index else
+                              f"tr[{'LD_N + ' if m.group(1) == 'cos' else ''}{index[m.group(2)]}]", text)
+        stores, repl = [(k, flat, table(e)) for k, flat, e in stores], [(sym, table(e)) for sym, e in repl]
+        stores, repl = stores, _reached(stores, repl)[0]
+        args = {"tr": (), **args}
     # only what the outputs read is computed or unpacked, and every argument is marked used, so
     # the source compiles under -Wall -Wextra -Werror (the exported library, loopdyn.io.export_c)
     used = _reached(stores, repl)[1]
@@ -103,6 +118,18 @@ def c_function(name: str, g, args: dict) -> str:
         lines += [f"    const real {s} = {'t' if arg == 't' else f'{arg}[{i}]'};"
                   for i, s in enumerate(syms) if str(s) in used]
     return "\n".join(lines + body + ["}", ""])
+
+
+_TABLE = re.compile(r"\btr\[(?:LD_N \+ )?(\d+)\]")
+
+
+def trig_function(functions: dict) -> str:
+    """``ld_trig``: the table of sines and cosines that the :data:`TABLE_GROUPS` among
+    ``functions`` (name -> C text) read, each coordinate's by one sincos."""
+    read = sorted({int(i) for g in TABLE_GROUPS if g in functions for i in _TABLE.findall(functions[g])})
+    # each angle read once, so that its sin and cos are one sincos (o0 might alias q)
+    body = [f"    const real a{i} = q[{i}];\n    o0[{i}] = sin(a{i}), o0[LD_N + {i}] = cos(a{i});" for i in read]
+    return "\n".join([_declaration("trig", *_GROUPS["trig"]), "{", "    (void)q;", "    (void)o0;", *body, "}", ""])
 
 
 def _clear(g, real: str) -> list:
@@ -206,14 +233,16 @@ def c_functions(name: str, g, args: dict) -> dict:
 
 def _declaration(name: str, args, outputs: int) -> str:
     """The first line of a group's definition: its arguments (names), then ``outputs`` pointers."""
-    params = [{"t": "real t", "p": "const double *p"}.get(a, f"const real *{a}") for a in args]
+    params = [{"t": "real t", "p": "const double *p", "tr": "const real *restrict tr"}.get(a, f"const real *{a}")
+              for a in args]
     params += [f"real *o{k}" for k in range(outputs)]
     return f"LD_GROUP LD_LINK void R(ld_{name})({', '.join(params)})"
 
 
 # The arguments and the number of outputs of each group the runtime calls (loopdyn.compile):
 # what unit 2 needs of the groups, known before any is generated.
-_GROUPS = {"position": ("qtp", 2), "velocity": ("qtp", 4), "bias": ("qutp", 1), "dynamics": ("qutp", 7)}
+_GROUPS = {"position": ("qtp", 2), "velocity": (("tr", *"qtp"), 4), "bias": ("qutp", 1),
+           "dynamics": (("tr", *"qutp"), 7), "trig": ("q", 1)}
 _GROUPS |= {sub: (_GROUPS[of][0], k) for sub, (of, k) in SUBGROUPS.items()}
 
 
@@ -350,6 +379,7 @@ def c_source(model, functions: dict, stored: dict | None = None) -> str:
     Where unit 2 of it is :func:`runtime_unit` (the groups' declarations as that one assumes), a
     line before :data:`UNITS_END` names the latter's digest (:func:`runtime_of` reads it)."""
     dims, sparsity = (model.n, model.m, model.m_h, model.k), _sparsity(model, stored)
+    functions = {**functions, "trig": trig_function(functions)}
     source = _source("model " + model.name.replace("*/", ""), dims, sparsity, functions)
     same = all(_prototype(functions[g]) == _prototype(_stub(g)) for g in _GROUPS)
     if not (same and source.endswith(UNITS_END + "\n")):
@@ -419,7 +449,7 @@ def _source(title: str, dims, sparsity: list, functions: dict) -> str:
     units = evaluate is not None and inputs is not None
     if not units:                                              # the runtime changed shape: one unit only
         head.append("#if LD_UNIT\n#error this source has no units\n#endif")
-    double = [*NATIVE_GROUPS, *SUBGROUPS]
+    double = [*NATIVE_GROUPS, *SUBGROUPS, "trig"]
     lanes = LANE_GROUPS if _SPARSE in sparsity else ()       # (the lanes are the sparse path's)
     head += ["#define real double", "#define R(name) name", "#define REAL_EPSILON DBL_EPSILON", "#define LD_GROUP",
              "#define LD_INLINE LD_HOT", _PRECISION_HELPERS, "#if LD_UNIT == 0\n#define LD_LINK static\n#else\n#define LD_LINK LD_INTERNAL\n#endif",

@@ -521,8 +521,11 @@ LD_LANE_ENTRY int lanes_forward(ld_work_t *w, ld_lanes_t *L, int s, const double
     const double *qs[LD_W], *us[LD_W], *taus[LD_W];
     for (int l = 0; l < LD_W; l++) qs[l] = q + (s + l) * LD_N, us[l] = u + (s + l) * LD_N, taus[l] = tau + (s + l) * LD_K;
     if (!ld_dynamics_v(qs, us, t + s, w->p, L->Mg, L->hg, L->Qg, L->Jg, L->biasg, L->Vg, L->wkg)) {
-        for (int l = 0; l < LD_W; l++)
-            ld_dynamics(qs[l], us[l], t[s + l], w->p, L->M[l], L->h[l], L->Q[l], L->J[l], L->bias[l], L->V[l], L->wk[l]);
+        for (int l = 0; l < LD_W; l++) {
+            double tr[2 * LD_N];
+            ld_trig(qs[l], tr);
+            ld_dynamics(tr, qs[l], us[l], t[s + l], w->p, L->M[l], L->h[l], L->Q[l], L->J[l], L->bias[l], L->V[l], L->wk[l]);
+        }
         lanes_groups(L, 1);
     }
     if (!plan_fits(P, pj, LD_M, ind_u, dep_u)) plan_make(P, pj, LD_M, ind_u, dep_u);
@@ -601,7 +604,11 @@ LD_LANE_ENTRY int lanes_inverse(ld_id_work_t *w, ld_lanes_t *L, int s, const dou
     const double *qs[LD_W], *us[LD_W], *uds[LD_W];
     for (int l = 0; l < LD_W; l++) qs[l] = q + (s + l) * LD_N, us[l] = u + (s + l) * LD_N, uds[l] = ud + (s + l) * LD_N;
     if (!ld_dynamics_id_v(qs, us, t + s, w->p, L->Mg, L->hg, L->Qg, L->Jg)) {
-        for (int l = 0; l < LD_W; l++) ld_dynamics_id(qs[l], us[l], t[s + l], w->p, L->M[l], L->h[l], L->Q[l], L->J[l]);
+        for (int l = 0; l < LD_W; l++) {
+            double tr[2 * LD_N];
+            ld_trig(qs[l], tr);
+            ld_dynamics_id(tr, qs[l], us[l], t[s + l], w->p, L->M[l], L->h[l], L->Q[l], L->J[l]);
+        }
         lanes_groups(L, 0);
     }
     if (!plan_fits(P, pj, LD_M, ind_u, dep_u)) plan_make(P, pj, LD_M, ind_u, dep_u);
@@ -675,8 +682,10 @@ static int forward_dynamics(ld_work_t *w, void *lanes_work, int N, const double 
 #ifdef LD_LANES
         LD_TRY_LANES(lanes, lanes_forward(w, lanes, s, t, q, u, tau, ind_u, dep_u, qd, ud));
 #endif
+        double tr[2 * LD_N];
         *bad = s;
-        if (accelerations(w, q + s * LD_N, u + s * LD_N, t[s], tau + s * LD_K, ind_u, dep_u, NULL, NULL, 0.0,
+        ld_trig(q + s * LD_N, tr);
+        if (accelerations(w, tr, q + s * LD_N, u + s * LD_N, t[s], tau + s * LD_K, ind_u, dep_u, NULL, NULL, 0.0,
                           qd + s * LD_N, ud + s * LD_N))
             return LD_SINGULAR;
     }
@@ -753,9 +762,10 @@ static int inverse_dynamics(ld_id_work_t *w, int N, const double *t, const doubl
                                           cond, growth_out, sign_out));
 #endif
         const double *qs = q + s * LD_N, *us = u + s * LD_N, *uds = ud + s * LD_N;
-        double growth = 0.0;
+        double growth = 0.0, tr[2 * LD_N];
         *bad = s;
-        ld_dynamics_id(qs, us, t[s], w->p, M, h, Q, J);
+        ld_trig(qs, tr);
+        ld_dynamics_id(tr, qs, us, t[s], w->p, M, h, Q, J);
         if (LD_M && eliminate(LD_PATTERN(J), LD_M, J, NULL, ind_u, dep_u, X, &growth, &w->F)) return LD_SINGULAR;
         growth_out[s] = LD_M ? growth : 1.0;
         sign_out[s] = LD_M ? factor_sign(&w->F) : 1.0;
@@ -853,7 +863,9 @@ static int inverse_kinematics(ld_ik_work_t *work, const ld_ik_args_t *a, int s0,
         for (int j = 0; j < LD_P; j++) qs[ind[j]] = qi[s * LD_P + j];
         a->res[s] = 0.0;
         if (LD_MH && newton(&work->chain, qs, t[s], dep, a->tol, 50, a->res + s, 100.0 * a->tol, 0)) return LD_NEWTON;
-        ld_velocity(qs, t[s], work->chain.p, J, w, V, wk);
+        double tr[2 * LD_N];
+        ld_trig(qs, tr);
+        ld_velocity(tr, qs, t[s], work->chain.p, J, w, V, wk);
         if (LD_M && eliminate(LD_PATTERN(J), LD_M, J, w, ind, dep, X, &growth, F)) return LD_SINGULAR;
         a->growth[s] = LD_M ? growth : 1.0;
         a->sign[s] = LD_M ? factor_sign(F) : 1.0;
@@ -1010,8 +1022,10 @@ static int computed_torque(struct ld_law_work *w, double t, const double *q, con
                            const int *dep, double *tau)
 {
     double *restrict ud = w->ud, *restrict r = w->r, *restrict rhs = w->rhs;
+    double tr[2 * LD_N];
     if (LD_K != LD_P) return LD_FAILED;
-    ld_dynamics(q, u, t, w->p, w->M, w->h, w->Q, w->J, w->bias, w->V, w->wk);
+    ld_trig(q, tr);
+    ld_dynamics(tr, q, u, t, w->p, w->M, w->h, w->Q, w->J, w->bias, w->V, w->wk);
     if (LD_M && eliminate(LD_PATTERN(J), LD_M, w->J, NULL, ind, dep, w->X, NULL, &w->F)) return LD_SINGULAR;
     spread(w->X, ind, dep, w->B, NULL);
     for (int j = 0; j < LD_P; j++) ud[ind[j]] = tau[j];
