@@ -4,7 +4,9 @@ The groups are printed from the same CSE as the Python variants, so both compute
 expressions in the same order; :mod:`loopdyn.native.library` builds the source into a shared
 library.  A group is ``static void R(ld_<name>)(const real *q[, const real *u], real t,
 const double *p, real *o0, ...)`` writing its outputs row-major; ``p`` holds the parameters,
-run-time arguments like the state (one build serves every design).  The groups and the numeric chain
+run-time arguments like the state (one build serves every design).  The velocity and dynamics
+groups take first the table of the coordinates' sines and cosines that ``ld_trig`` fills
+(:data:`TABLE_GROUPS`).  The groups and the numeric chain
 (``chain.c``) appear twice, in double and in long double (``R(name)`` = ``name`` and
 ``name_x``): the runtime (``runtime.h``, ``runtime.c``) repeats an evaluation in long double
 where a singular position is near.  All of it is written against the dimensions ``LD_N``,
