@@ -97,3 +97,26 @@ def test_flop_count_of_printed_expressions():
     assert flops.expression_flops(" sin(_q3 - _q5)*cos(_q3 - _q5) + pow(_x2, 3)*exp(-_x1);", pairs) == (5, 2)
     assert pairs == {"sin": {"_q3 - _q5"}, "cos": {"_q3 - _q5"}}
     assert flops.expression_flops(" (0.25)*_p1*_x0 + 1e-3*_x2 - 2.5E+10*_x12;", pairs) == (6, 0)
+
+
+def test_flop_count_of_a_group_counts_the_sines_it_reads_from_the_table():
+    """The dynamics group reads the sines and cosines of the coordinates from ld_trig's table:
+    the count is still one sincos per distinct argument of the derived expressions (five-bar),
+    and ``tr[LD_N + i]``'s index arithmetic is no flop."""
+    import sympy as sp
+
+    import flops
+    import loopdyn as ld
+    symbolic = ld.derive(ld.examples.five_bar())
+    model = ld.compile(symbolic)
+    body = flops.group_body(model)
+    assert "tr[LD_N + " in body and "sin(_q" not in body
+    exprs = [symbolic.M, symbolic.h, symbolic.Q, symbolic.J, symbolic.bias, symbolic.V, symbolic.wk]
+    arguments = {f.args[0] for e in exprs for f in sp.Matrix(e).atoms(sp.sin, sp.cos)}
+    flops_, calls = flops.generated_flops(model)
+    assert calls == len(arguments)
+    table_free = body.replace("tr[LD_N + ", "tr[")         # the same expressions without the index sums
+    assert flops_ == sum(flops.expression_flops(line.split("=", 1)[1], {"sin": set(), "cos": set()})[0]
+                         for line in table_free.splitlines()
+                         if "=" in line and not line.strip().startswith(("memset", "(void)", "const real _q",
+                                                                          "const real _u", "const real _p")))
