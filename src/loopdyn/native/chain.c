@@ -755,7 +755,9 @@ static int R(accelerations)(R(ld_work_t) *work, const real *tr, const real *q, c
 
 /* --- position level: Newton on the dependent coordinates -------------------------------------- */
 #define LD_CHORD_RATE 0.25    /* quick: a chord step must shrink the step at least this much */
-/* Newton on Φ(q) = 0 for q[dep_q] from q, to tol (a distance in q); *res the residual's 2-norm.
+/* Newton on Φ(q) = 0 for q[dep_q] from q, to tol (a distance in q); *res the residual's 2-norm;
+ * tr (2 LD_N) the sines and cosines of the q returned (ld_trig's table, refreshed after each step for
+ * the dependent coordinates alone).
  * quick (the integrator's): after the first step, chord steps on its factors with Φ alone
  * (ld_position_f), Ĵ formed and factored again only where a step shrinks the one before less
  * than LD_CHORD_RATE, and a stop without another evaluation where the leftover the steps' rate
@@ -766,7 +768,7 @@ static int R(accelerations)(R(ld_work_t) *work, const real *tr, const real *q, c
  * rounding).  Not quick: every step a Newton step and the leftover evaluated (inverse kinematics
  * reports it). */
 static int R(newton)(R(ld_work_t) *work, real *q, real t, const int *dep_q, real tol, int max_iter, real *res,
-                     real accept, int quick)
+                     real accept, int quick, real *tr)
 {
     real *restrict f = work->newton.f, *restrict Phi = work->newton.Phi, *restrict A = work->newton.A;
     real last = INFINITY;
@@ -778,9 +780,10 @@ static int R(newton)(R(ld_work_t) *work, real *q, real t, const int *dep_q, real
 #else
     real sc[SZ(LD_MH)];
 #endif
+    R(ld_trig)(q, tr);
     for (int it = 0; it <= max_iter; it++) {
-        if (fresh) R(ld_position)(q, t, work->p, f, Phi);
-        else R(ld_position_f)(q, t, work->p, f);
+        if (fresh) R(ld_position)(tr, q, t, work->p, f, Phi);
+        else R(ld_position_f)(tr, q, t, work->p, f);
         real r = 0.0, dist = 0.0;
         for (int i = 0; i < LD_MH; i++) r += f[i] * f[i];
         *res = sqrt(r);
@@ -809,6 +812,7 @@ static int R(newton)(R(ld_work_t) *work, real *q, real t, const int *dep_q, real
         R(lu_solve)(LD_MH, A, piv, f, 1, 1);
 #endif
         for (int j = 0; j < LD_MH; j++) q[dep_q[j]] -= f[j];
+        R(ld_trig_some)(q, dep_q, LD_MH, tr);       /* the other coordinates' did not move */
         const real size = R(max_abs)(LD_MH, f);
         if (fresh && size <= 1e3 * tol && size > 0.9 * last) break;    /* Newton steps at rounding stop shrinking */
         if (quick) {
@@ -843,12 +847,12 @@ static int R(evaluate)(const ld_rhs_t *c, R(ld_work_t) *work, real t, const real
     {   /* Newton aims LD_NEWTON_AIM below the tolerance (its leftover is noise in every stage, which
          * the error estimate reads as error from rest on) and accepts 100 times it */
         const real tol = c->tol * (REAL_EPSILON / DBL_EPSILON);
-        if (LD_MH && R(newton)(work, q, t, c->dep_q, LD_NEWTON_AIM * tol, 20, &res, 100.0 * tol, 1))
+        if (LD_MH && R(newton)(work, q, t, c->dep_q, LD_NEWTON_AIM * tol, 20, &res, 100.0 * tol, 1, tr))
             return LD_NEWTON;
     }
+    if (!LD_MH) R(ld_trig)(q, tr);       /* (else Newton's, at its q) for the velocity and the dynamics groups */
     memset(d, 0, sizeof(real) * LD_N);
     *shrink = 1.0;
-    R(ld_trig)(q, tr);                  /* for the velocity and the dynamics groups, at the same q */
     if (LD_M) {
         R(ld_velocity)(tr, q, t, work->p, J, w, V, wk);
         if (R(eliminate)(LD_PATTERN(J), LD_M, J, w, c->ind_u, c->dep_u, X, &g, F)) return LD_SINGULAR;

@@ -4,9 +4,9 @@ The groups are printed from the same CSE as the Python variants, so both compute
 expressions in the same order; :mod:`loopdyn.native.library` builds the source into a shared
 library.  A group is ``static void R(ld_<name>)(const real *q[, const real *u], real t,
 const double *p, real *o0, ...)`` writing its outputs row-major; ``p`` holds the parameters,
-run-time arguments like the state (one build serves every design).  The velocity and dynamics
-groups take first the table of the coordinates' sines and cosines that ``ld_trig`` fills
-(:data:`TABLE_GROUPS`).  The groups and the numeric chain
+run-time arguments like the state (one build serves every design).  The position, velocity
+and dynamics groups take first the table of the coordinates' sines and cosines that ``ld_trig``
+fills (:data:`TABLE_GROUPS`).  The groups and the numeric chain
 (``chain.c``) appear twice, in double and in long double (``R(name)`` = ``name`` and
 ``name_x``): the runtime (``runtime.h``, ``runtime.c``) repeats an evaluation in long double
 where a singular position is near.  All of it is written against the dimensions ``LD_N``,
@@ -42,18 +42,19 @@ from types import SimpleNamespace
 import numpy as np
 
 NATIVE_GROUPS = ("position", "velocity", "bias", "dynamics")
-PRECISE_GROUPS = ("position", "position_f", "trig", "velocity", "dynamics")   # the ones chain.c evaluates
+PRECISE_GROUPS = ("position", "position_f", "trig", "trig_some", "velocity", "dynamics")   # the ones chain.c evaluates
 # Groups printed again with their first outputs only, for a caller that reads no more: name ->
 # (group, outputs).  The inverse dynamics reads M, h, Q and J of the dynamics group; without J̇u + ẇ,
 # V and wk its C compiler drops what only those need (2RSS+PPaP ID 0.95-0.97x).  The integrator's
 # Newton takes chord steps on Φ alone (chain.c newton()).
 SUBGROUPS = {"dynamics_id": ("dynamics", 4), "position_f": ("position", 1)}
 # Groups that read the sines and cosines of the coordinates from a table, ``tr[i]`` = sin q_i and
-# ``tr[LD_N + i]`` = cos q_i, which the group ``ld_trig`` fills: the integrator's evaluation calls the
-# velocity and the dynamics groups at the same q, and libm's sincos was a quarter of its time
-# (33 angles an evaluation on the 2RSS+PPaP, 7 of them twice).  The same libm values, so the same
-# numbers bit for bit.  (The position groups are called at a new q each time: they keep their own.)
-TABLE_GROUPS = ("velocity", "dynamics", "dynamics_id")
+# ``tr[LD_N + i]`` = cos q_i, which the group ``ld_trig`` fills and ``ld_trig_some`` refreshes for
+# the coordinates a step moved.  libm's sincos was a quarter of the integrator's time: 33 angles an
+# evaluation on the 2RSS+PPaP, where Newton's steps move the dependent coordinates only (4 of its 7
+# angles) and the velocity and dynamics groups are evaluated at Newton's q.  The same libm values,
+# so the same numbers bit for bit.
+TABLE_GROUPS = ("position", "position_f", "velocity", "dynamics", "dynamics_id")
 
 
 # The helpers the shared printer (loopdyn.compile._Printer) calls where Python and C have no
@@ -105,7 +106,7 @@ def c_function(name: str, g, args: dict) -> str:
             return _ANGLE.sub(lambda m: m.group(0) if m.group(2) not in index else
                               f"tr[{'LD_N + ' if m.group(1) == 'cos' else ''}{index[m.group(2)]}]", text)
         stores, repl = [(k, flat, table(e)) for k, flat, e in stores], [(sym, table(e)) for sym, e in repl]
-        stores, repl = stores, _reached(stores, repl)[0]
+        repl = _reached(stores, repl)[0]
         args = {"tr": (), **args}
     # only what the outputs read is computed or unpacked, and every argument is marked used, so
     # the source compiles under -Wall -Wextra -Werror (the exported library, loopdyn.io.export_c)
@@ -125,13 +126,21 @@ def c_function(name: str, g, args: dict) -> str:
 _TABLE = re.compile(r"\btr\[(?:LD_N \+ )?(\d+)\]")
 
 
-def trig_function(functions: dict) -> str:
-    """``ld_trig``: the table of sines and cosines that the :data:`TABLE_GROUPS` among
-    ``functions`` (name -> C text) read, each coordinate's by one sincos."""
+def trig_functions(functions: dict, n: int) -> dict:
+    """``ld_trig``, the table of sines and cosines that the :data:`TABLE_GROUPS` among
+    ``functions`` (name -> C text) read, each coordinate's by one sincos; and ``ld_trig_some``,
+    which refreshes those of the ``count`` coordinates ``idx`` (n: the coordinates)."""
     read = sorted({int(i) for g in TABLE_GROUPS if g in functions for i in _TABLE.findall(functions[g])})
     # each angle read once, so that its sin and cos are one sincos (o0 might alias q)
     body = [f"    const real a{i} = q[{i}];\n    o0[{i}] = sin(a{i}), o0[LD_N + {i}] = cos(a{i});" for i in read]
-    return "\n".join([_declaration("trig", *_GROUPS["trig"]), "{", "    (void)q;", "    (void)o0;", *body, "}", ""])
+    flags = ", ".join("1" if i in read else "0" for i in range(n))
+    some = [f"    static const unsigned char angle[LD_N] = {{{flags}}};",
+            "    for (int k = 0; k < count; k++) {", "        const int i = idx[k];",
+            "        if (angle[i]) {", "            const real a = q[i];",
+            "            o0[i] = sin(a), o0[LD_N + i] = cos(a);", "        }", "    }"]
+    return {"trig": "\n".join([_declaration("trig", *_GROUPS["trig"]), "{", "    (void)q;", "    (void)o0;", *body, "}", ""]),
+            "trig_some": "\n".join([_declaration("trig_some", *_GROUPS["trig_some"]), "{", *some, "}", ""])}
+
 
 
 def _clear(g, real: str) -> list:
@@ -235,16 +244,17 @@ def c_functions(name: str, g, args: dict) -> dict:
 
 def _declaration(name: str, args, outputs: int) -> str:
     """The first line of a group's definition: its arguments (names), then ``outputs`` pointers."""
-    params = [{"t": "real t", "p": "const double *p", "tr": "const real *restrict tr"}.get(a, f"const real *{a}")
-              for a in args]
+    kinds = {"t": "real t", "p": "const double *p", "tr": "const real *restrict tr", "idx": "const int *idx",
+             "count": "int count"}
+    params = [kinds.get(a, f"const real *{a}") for a in args]
     params += [f"real *o{k}" for k in range(outputs)]
     return f"LD_GROUP LD_LINK void R(ld_{name})({', '.join(params)})"
 
 
 # The arguments and the number of outputs of each group the runtime calls (loopdyn.compile):
 # what unit 2 needs of the groups, known before any is generated.
-_GROUPS = {"position": ("qtp", 2), "velocity": (("tr", *"qtp"), 4), "bias": ("qutp", 1),
-           "dynamics": (("tr", *"qutp"), 7), "trig": ("q", 1)}
+_GROUPS = {"position": (("tr", *"qtp"), 2), "velocity": (("tr", *"qtp"), 4), "bias": ("qutp", 1),
+           "dynamics": (("tr", *"qutp"), 7), "trig": ("q", 1), "trig_some": (("q", "idx", "count"), 1)}
 _GROUPS |= {sub: (_GROUPS[of][0], k) for sub, (of, k) in SUBGROUPS.items()}
 
 
@@ -381,7 +391,7 @@ def c_source(model, functions: dict, stored: dict | None = None) -> str:
     Where unit 2 of it is :func:`runtime_unit` (the groups' declarations as that one assumes), a
     line before :data:`UNITS_END` names the latter's digest (:func:`runtime_of` reads it)."""
     dims, sparsity = (model.n, model.m, model.m_h, model.k), _sparsity(model, stored)
-    functions = {**functions, "trig": trig_function(functions)}
+    functions = {**functions, **trig_functions(functions, model.n)}
     source = _source("model " + model.name.replace("*/", ""), dims, sparsity, functions)
     same = all(_prototype(functions[g]) == _prototype(_stub(g)) for g in _GROUPS)
     if not (same and source.endswith(UNITS_END + "\n")):
@@ -451,7 +461,7 @@ def _source(title: str, dims, sparsity: list, functions: dict) -> str:
     units = evaluate is not None and inputs is not None
     if not units:                                              # the runtime changed shape: one unit only
         head.append("#if LD_UNIT\n#error this source has no units\n#endif")
-    double = [*NATIVE_GROUPS, *SUBGROUPS, "trig"]
+    double = [*NATIVE_GROUPS, *SUBGROUPS, "trig", "trig_some"]
     lanes = LANE_GROUPS if _SPARSE in sparsity else ()       # (the lanes are the sparse path's)
     head += ["#define real double", "#define R(name) name", "#define REAL_EPSILON DBL_EPSILON", "#define LD_GROUP",
              "#define LD_INLINE LD_HOT", _PRECISION_HELPERS, "#if LD_UNIT == 0\n#define LD_LINK static\n#else\n#define LD_LINK LD_INTERNAL\n#endif",

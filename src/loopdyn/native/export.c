@@ -54,14 +54,14 @@ static int newton_on(const double *p, double t, double *q, const int *ind_q, dou
                      double accept, double *residual)
 {
     int ind[SZ(LD_NQ)], dep[SZ(LD_MH)], code = LD_OK;
-    double res = 0.0;
+    double res = 0.0, tr[2 * LD_N];
     if (split(ind_q, LD_NQ, LDX(independent_coordinates), ind, dep)) return LD_INDEX;
     if (max_iter < 1) return LD_FAILED;
     if (LD_MH) {
         ld_work_t *w = LD_ALLOC(sizeof(ld_work_t));     /* zeroed on the sparse path (codegen) */
         if (!w) return LD_MEMORY;
         w->p = parameters(p);
-        code = newton(w, q, t, dep, tol, max_iter, &res, accept, 0);
+        code = newton(w, q, t, dep, tol, max_iter, &res, accept, 0, tr);
         free(w);
     }
     if (residual) *residual = res;

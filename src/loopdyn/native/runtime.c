@@ -862,9 +862,9 @@ static int inverse_kinematics(ld_ik_work_t *work, const ld_ik_args_t *a, int s0,
         if (s > s0) predict(a, s, qs);
         for (int j = 0; j < LD_P; j++) qs[ind[j]] = qi[s * LD_P + j];
         a->res[s] = 0.0;
-        if (LD_MH && newton(&work->chain, qs, t[s], dep, a->tol, 50, a->res + s, 100.0 * a->tol, 0)) return LD_NEWTON;
         double tr[2 * LD_N];
-        ld_trig(qs, tr);
+        if (LD_MH && newton(&work->chain, qs, t[s], dep, a->tol, 50, a->res + s, 100.0 * a->tol, 0, tr)) return LD_NEWTON;
+        if (!LD_MH) ld_trig(qs, tr);
         ld_velocity(tr, qs, t[s], work->chain.p, J, w, V, wk);
         if (LD_M && eliminate(LD_PATTERN(J), LD_M, J, w, ind, dep, X, &growth, F)) return LD_SINGULAR;
         a->growth[s] = LD_M ? growth : 1.0;
@@ -916,9 +916,9 @@ static int continues(ld_ik_work_t *w, const ld_ik_args_t *a, int k, double *gues
 {
     const int s = a->start[k];
     const double *qs = a->q + s * LD_N;
-    double r = 0.0;
+    double r = 0.0, tr[2 * LD_N];
     for (int j = 0; j < LD_P; j++) guess[a->ind[j]] = a->qi[s * LD_P + j];
-    if (LD_MH && newton(&w->chain, guess, a->t[s], a->dep, a->tol, 50, &r, 100.0 * a->tol, 0)) return 0;
+    if (LD_MH && newton(&w->chain, guess, a->t[s], a->dep, a->tol, 50, &r, 100.0 * a->tol, 0, tr)) return 0;
     for (int i = 0; i < LD_N; i++)
         if (!(fabs(guess[i] - qs[i]) <= LD_IK_AGREE * (1.0 + fabs(qs[i])))) return 0;
     return 1;
@@ -1131,9 +1131,10 @@ static void new_rates(ld_rhs_t *c, const ld_sim_work_t *w, double t)
  * into c->slope_ref for Newton's guess (rhs()). */
 static double coordinate_growth(ld_rhs_t *c, ld_sim_work_t *w, double t)
 {
-    double g = INFINITY;
+    double g = INFINITY, tr[2 * LD_N];
     if (!LD_MH) return 0.0;
-    ld_position(c->q, t, w->d.p, w->f, w->Phi);
+    ld_trig(c->q, tr);
+    ld_position(tr, c->q, t, w->d.p, w->f, w->Phi);
     c->sloped = !eliminate(LD_PATTERN(Phi), LD_MH, w->Phi, NULL, c->ind_q, c->dep_q, c->slope_ref, &g, &w->F);
     return c->sloped ? g : INFINITY;
 }
@@ -1307,9 +1308,10 @@ int ld_simulate(const double *p, ld_rhs_t *c, ld_sim_t *s)
  * output (NaN where one is NaN), at the price of its Φ alone */
 double ld_residual(const double *p, int N, const double *t, const double *q)
 {
-    double f[SZ(LD_MH)] = {0}, most = 0.0;
+    double f[SZ(LD_MH)] = {0}, most = 0.0, tr[2 * LD_N];
     for (int s = 0; s < N; s++) {
-        ld_position_f(q + s * LD_N, t[s], p, f);
+        ld_trig(q + s * LD_N, tr);
+        ld_position_f(tr, q + s * LD_N, t[s], p, f);
         for (int i = 0; i < LD_MH; i++) {
             const double a = fabs(f[i]);
             if (a != a) return a;

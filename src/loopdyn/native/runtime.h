@@ -1,8 +1,8 @@
 /* loopdyn native runtime: coordinate partitioning, eq. (20), eq. (19) and DOP853.
  *
  * The generated source is: this header; then twice, once in double and once in long double,
- * the generated groups (ld_position, ld_trig, ld_velocity, ld_bias, ld_dynamics; the velocity and
- * dynamics groups read the sines and cosines of q from ld_trig's table) and the numeric chain
+ * the generated groups (ld_position, ld_trig, ld_velocity, ld_bias, ld_dynamics; the position,
+ * velocity and dynamics groups read the sines and cosines of q from ld_trig's table) and the numeric chain
  * (chain.c); then the DOP853 tables (DOP_A, DOP_B, DOP_C, DOP_E3, DOP_E5, taken from SciPy when
  * the source is generated, so this integrator and the reference path step alike) and the
  * drivers (runtime.c).  All matrices are row-major; index arrays name the independent ("ind")
