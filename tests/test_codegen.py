@@ -180,9 +180,9 @@ def test_scalar_batched_and_extended_variants_agree(symbolic):
 
 
 # Calls the generated dynamics group in double and in long double (the copy the runtime uses
-# near singular positions), both static in the library, after the table of its angles (ld_trig), and writes the 7 outputs one after another;
-# the outputs start zeroed, as the runtime's work arrays (on the sparse path the groups write only
-# their matrices' nonzeros).
+# near singular positions), both static in the library, after the table of its angles (ld_trig),
+# and writes the 7 outputs one after another; the outputs start zeroed, as the runtime's work
+# arrays (on the sparse path the groups write only their matrices' nonzeros).
 _PROBE = """
 void probe(const double *q, const double *u, double t, const double *p, double *out, double *out_x)
 {

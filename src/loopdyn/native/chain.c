@@ -756,7 +756,7 @@ static int R(accelerations)(R(ld_work_t) *work, const real *tr, const real *q, c
 /* --- position level: Newton on the dependent coordinates -------------------------------------- */
 #define LD_CHORD_RATE 0.25    /* quick: a chord step must shrink the step at least this much */
 /* Newton on Φ(q) = 0 for q[dep_q] from q, to tol (a distance in q); *res the residual's 2-norm;
- * tr (2 LD_N) the sines and cosines of the q returned (ld_trig's table, refreshed after each step for
+ * tr (2 LD_N): ld_trig's table of q on entry, kept for the q returned (refreshed after each step for
  * the dependent coordinates alone).
  * quick (the integrator's): after the first step, chord steps on its factors with Φ alone
  * (ld_position_f), Ĵ formed and factored again only where a step shrinks the one before less
@@ -780,7 +780,6 @@ static int R(newton)(R(ld_work_t) *work, real *q, real t, const int *dep_q, real
 #else
     real sc[SZ(LD_MH)];
 #endif
-    R(ld_trig)(q, tr);
     for (int it = 0; it <= max_iter; it++) {
         if (fresh) R(ld_position)(tr, q, t, work->p, f, Phi);
         else R(ld_position_f)(tr, q, t, work->p, f);
@@ -843,6 +842,7 @@ static int R(evaluate)(const ld_rhs_t *c, R(ld_work_t) *work, real t, const real
     real *restrict tau = work->eval.tau, res, g = 0.0, tr[2 * LD_N];
     R(ld_factor_t) *F = &work->eval.F;
     for (int j = 0; j < LD_NQ; j++) q[c->ind_q[j]] = y[j];
+    R(ld_trig)(q, tr);                  /* Newton keeps it, for the velocity and the dynamics groups */
     /* Newton's tolerance follows the precision: its leftover is what the window amplifies */
     {   /* Newton aims LD_NEWTON_AIM below the tolerance (its leftover is noise in every stage, which
          * the error estimate reads as error from rest on) and accepts 100 times it */
@@ -850,7 +850,6 @@ static int R(evaluate)(const ld_rhs_t *c, R(ld_work_t) *work, real t, const real
         if (LD_MH && R(newton)(work, q, t, c->dep_q, LD_NEWTON_AIM * tol, 20, &res, 100.0 * tol, 1, tr))
             return LD_NEWTON;
     }
-    if (!LD_MH) R(ld_trig)(q, tr);       /* (else Newton's, at its q) for the velocity and the dynamics groups */
     memset(d, 0, sizeof(real) * LD_N);
     *shrink = 1.0;
     if (LD_M) {

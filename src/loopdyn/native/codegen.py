@@ -106,11 +106,11 @@ def c_function(name: str, g, args: dict) -> str:
             return _ANGLE.sub(lambda m: m.group(0) if m.group(2) not in index else
                               f"tr[{'LD_N + ' if m.group(1) == 'cos' else ''}{index[m.group(2)]}]", text)
         stores, repl = [(k, flat, table(e)) for k, flat, e in stores], [(sym, table(e)) for sym, e in repl]
-        repl = _reached(stores, repl)[0]
         args = {"tr": (), **args}
-    # only what the outputs read is computed or unpacked, and every argument is marked used, so
-    # the source compiles under -Wall -Wextra -Werror (the exported library, loopdyn.io.export_c)
-    used = _reached(stores, repl)[1]
+    # only what the outputs read is computed or unpacked (an angle's argument may go with the
+    # table), and every argument is marked used, so the source compiles under -Wall -Wextra -Werror
+    # (the exported library, loopdyn.io.export_c)
+    repl, used = _reached(stores, repl)
     # a matrix is cleared through LD_CLEAR: on the sparse path (c_source) its zeros are written
     # once, when the work arrays are allocated, and each evaluation writes its nonzeros only
     body = _clear(g, "real") + [f"    const real {sym} = {e};" for sym, e in repl]
@@ -140,7 +140,6 @@ def trig_functions(functions: dict, n: int) -> dict:
             "            o0[i] = sin(a), o0[LD_N + i] = cos(a);", "        }", "    }"]
     return {"trig": "\n".join([_declaration("trig", *_GROUPS["trig"]), "{", "    (void)q;", "    (void)o0;", *body, "}", ""]),
             "trig_some": "\n".join([_declaration("trig_some", *_GROUPS["trig_some"]), "{", *some, "}", ""])}
-
 
 
 def _clear(g, real: str) -> list:

@@ -61,6 +61,7 @@ static int newton_on(const double *p, double t, double *q, const int *ind_q, dou
         ld_work_t *w = LD_ALLOC(sizeof(ld_work_t));     /* zeroed on the sparse path (codegen) */
         if (!w) return LD_MEMORY;
         w->p = parameters(p);
+        ld_trig(q, tr);
         code = newton(w, q, t, dep, tol, max_iter, &res, accept, 0, tr);
         free(w);
     }

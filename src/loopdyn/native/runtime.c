@@ -495,10 +495,18 @@ LD_LANE_CODE static void lanes_null_solve(ld_lanes_t *L, const ld_plan_t *P, con
         for (int e_ = (pat)->ptr[i_]; e_ < (pat)->ptr[i_ + 1]; e_++)                                   \
             (dst)[i_ * (cols) + (pat)->col[e_]] = V_GATHER(src, i_ * (cols) + (pat)->col[e_])
 
-/* The one-sample group's outputs in L->M .. L->wk (of the dynamics group if all, else of the
- * inverse dynamics': M, h, Q, J) into the lanes' Mg .. wkg, their nonzeros */
-LD_LANE_CODE static void lanes_groups(ld_lanes_t *L, int all)
+/* The one-sample group sample by sample, where it has no copy in the lanes (the dynamics group if
+ * all, else the inverse dynamics': M, h, Q, J), into L->M .. L->wk, and their nonzeros into the
+ * lanes' Mg .. wkg */
+LD_LANE_CODE static void lanes_groups(ld_lanes_t *L, const double *const *qs, const double *const *us, const double *t,
+                                      const double *p, int all)
 {
+    for (int l = 0; l < LD_W; l++) {
+        double tr[2 * LD_N];
+        ld_trig(qs[l], tr);
+        if (all) ld_dynamics(tr, qs[l], us[l], t[l], p, L->M[l], L->h[l], L->Q[l], L->J[l], L->bias[l], L->V[l], L->wk[l]);
+        else ld_dynamics_id(tr, qs[l], us[l], t[l], p, L->M[l], L->h[l], L->Q[l], L->J[l]);
+    }
     for (int i = 0; i < LD_N; i++) L->hg[i] = V_GATHER(L->h, i);
     LANES_TAKE(L->Mg, L->M, LD_PATTERN(M), LD_N, LD_N);
     LANES_TAKE(L->Qg, L->Q, LD_PATTERN(Q), LD_N, SZ(LD_K));
@@ -520,14 +528,8 @@ LD_LANE_ENTRY int lanes_forward(ld_work_t *w, ld_lanes_t *L, int s, const double
     const ld_pattern_t *pj = LD_PATTERN(J), *pm = LD_PATTERN(M), *pv = LD_PATTERN(V);
     const double *qs[LD_W], *us[LD_W], *taus[LD_W];
     for (int l = 0; l < LD_W; l++) qs[l] = q + (s + l) * LD_N, us[l] = u + (s + l) * LD_N, taus[l] = tau + (s + l) * LD_K;
-    if (!ld_dynamics_v(qs, us, t + s, w->p, L->Mg, L->hg, L->Qg, L->Jg, L->biasg, L->Vg, L->wkg)) {
-        for (int l = 0; l < LD_W; l++) {
-            double tr[2 * LD_N];
-            ld_trig(qs[l], tr);
-            ld_dynamics(tr, qs[l], us[l], t[s + l], w->p, L->M[l], L->h[l], L->Q[l], L->J[l], L->bias[l], L->V[l], L->wk[l]);
-        }
-        lanes_groups(L, 1);
-    }
+    if (!ld_dynamics_v(qs, us, t + s, w->p, L->Mg, L->hg, L->Qg, L->Jg, L->biasg, L->Vg, L->wkg))
+        lanes_groups(L, qs, us, t + s, w->p, 1);
     if (!plan_fits(P, pj, LD_M, ind_u, dep_u)) plan_make(P, pj, LD_M, ind_u, dep_u);
     ld_v g;
     ld_vm bad = lanes_eliminate(L, P, pj, L->Jg, &g);
@@ -603,14 +605,8 @@ LD_LANE_ENTRY int lanes_inverse(ld_id_work_t *w, ld_lanes_t *L, int s, const dou
     const ld_pattern_t *pj = LD_PATTERN(J), *pm = LD_PATTERN(M), *pq = LD_PATTERN(Q);
     const double *qs[LD_W], *us[LD_W], *uds[LD_W];
     for (int l = 0; l < LD_W; l++) qs[l] = q + (s + l) * LD_N, us[l] = u + (s + l) * LD_N, uds[l] = ud + (s + l) * LD_N;
-    if (!ld_dynamics_id_v(qs, us, t + s, w->p, L->Mg, L->hg, L->Qg, L->Jg)) {
-        for (int l = 0; l < LD_W; l++) {
-            double tr[2 * LD_N];
-            ld_trig(qs[l], tr);
-            ld_dynamics_id(tr, qs[l], us[l], t[s + l], w->p, L->M[l], L->h[l], L->Q[l], L->J[l]);
-        }
-        lanes_groups(L, 0);
-    }
+    if (!ld_dynamics_id_v(qs, us, t + s, w->p, L->Mg, L->hg, L->Qg, L->Jg))
+        lanes_groups(L, qs, us, t + s, w->p, 0);
     if (!plan_fits(P, pj, LD_M, ind_u, dep_u)) plan_make(P, pj, LD_M, ind_u, dep_u);
     ld_v growth;
     ld_vm bad = lanes_eliminate(L, P, pj, L->Jg, &growth);
@@ -863,8 +859,8 @@ static int inverse_kinematics(ld_ik_work_t *work, const ld_ik_args_t *a, int s0,
         for (int j = 0; j < LD_P; j++) qs[ind[j]] = qi[s * LD_P + j];
         a->res[s] = 0.0;
         double tr[2 * LD_N];
+        ld_trig(qs, tr);
         if (LD_MH && newton(&work->chain, qs, t[s], dep, a->tol, 50, a->res + s, 100.0 * a->tol, 0, tr)) return LD_NEWTON;
-        if (!LD_MH) ld_trig(qs, tr);
         ld_velocity(tr, qs, t[s], work->chain.p, J, w, V, wk);
         if (LD_M && eliminate(LD_PATTERN(J), LD_M, J, w, ind, dep, X, &growth, F)) return LD_SINGULAR;
         a->growth[s] = LD_M ? growth : 1.0;
@@ -918,6 +914,7 @@ static int continues(ld_ik_work_t *w, const ld_ik_args_t *a, int k, double *gues
     const double *qs = a->q + s * LD_N;
     double r = 0.0, tr[2 * LD_N];
     for (int j = 0; j < LD_P; j++) guess[a->ind[j]] = a->qi[s * LD_P + j];
+    ld_trig(guess, tr);
     if (LD_MH && newton(&w->chain, guess, a->t[s], a->dep, a->tol, 50, &r, 100.0 * a->tol, 0, tr)) return 0;
     for (int i = 0; i < LD_N; i++)
         if (!(fabs(guess[i] - qs[i]) <= LD_IK_AGREE * (1.0 + fabs(qs[i])))) return 0;

@@ -42,7 +42,7 @@ from ..numerics import newton, row_scaled
 from . import extended
 from .initial import InitialState, initial_state
 from .partition import (best_dependent, best_independent, choose_independent, complement, growth, partition,
-                        resolve_indices)
+                        partition_of, resolve_indices)
 from .parameters import takes_params
 from .tables import Tabular
 
@@ -183,17 +183,9 @@ def mass_conditioning(model, q, u, ind_u, t=0.0) -> float:
     singular, a motion of the independent speeds without inertia (massless bodies, a point-mass
     platform that can rotate), where ``u̇`` is not determined."""
     M, _, _, J = model.dynamics(q, u, t)[:4]          # B needs no w: the dynamics' J serves
-    ind_u = list(ind_u)
-    dep = complement(model.n, ind_u)
-    B = np.zeros((model.n, len(ind_u)))
-    B[ind_u, range(len(ind_u))] = 1.0
-    if dep:     # eq. (12) by LAPACK directly: at each segment's start, numpy's checks were half its time
-        lu, piv, X, info = scipy.linalg.lapack.dgesv(J[:, dep], J[:, ind_u])
-        if info:
-            return np.inf                  # Ĵ exactly singular
-        B[dep] = -X
+    B = partition_of(J, np.zeros(model.m), list(ind_u), complement(model.n, ind_u), check=False).B
     A = np.vstack([B.T @ M, J])
-    if not np.isfinite(A).all():
+    if not np.isfinite(A).all():                   # Ĵ exactly singular: B is NaN
         return np.inf
     s, info = scipy.linalg.lapack.dgesdd(row_scaled(A)[0], compute_uv=0)[1::2]
     return float(s[0] / s[-1]) if info == 0 and s[-1] > 0 else np.inf

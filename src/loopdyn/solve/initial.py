@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import AssemblyError, InconsistentStateError, ModelError
-from ..numerics import converged, newton, rank
+from ..numerics import newton, rank
 from ..numerics import scale as size_of
 from .partition import best_dependent, complement
 from .parameters import takes_params
@@ -99,8 +99,6 @@ def _coordinates(model, given, t, project):
     if not model.m_h:
         return q, False
     free = complement(model.n, given)
-    if not free and converged(*model.position(q, t), 1e-12):
-        return q, False             # all given and assembled (Newton would stop there, at its first test)
     scale = max(1.0, float(np.abs(q).max()))
     if free:
         held, r, _ = newton(model, q, free, t)
