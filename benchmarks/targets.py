@@ -6,7 +6,8 @@ For the 2RSS+PPaP (with friction, as in ``run.py``'s peer table) and the five-ba
 dynamics through ``ld.inverse_dynamics``, the IK + ID pipeline from the end-effector motion, the
 compiled right-hand side batched (one state repeated, and along the motion), 1 s of simulation
 (its first call apart; and the part of it in the compiled loop, the rest being Python), the ID
-and the RHS on two threads, and Pinocchio in C++ on the same samples when built
+and the RHS on two threads beside a compiled kernel that shares nothing (``cores.py``: what the
+machine's two cores give at that moment), and Pinocchio in C++ on the same samples when built
 (``pin_cpp/driver.py``). Every route runs in turn, three calls in a row, ``--rounds`` times, and
 each figure is the least of its calls: on a machine shared with others (or whose speed changes
 by itself) the least is what both the route and its peer reach, so the ratios compare like with
@@ -34,6 +35,7 @@ import loopdyn as ld  # noqa: E402
 from loopdyn.cache import cached_model  # noqa: E402
 from loopdyn.native.library import native  # noqa: E402
 from loopdyn.solve.partition import complement, default_independent  # noqa: E402
+import cores  # noqa: E402
 from run import pinocchio_tree, simulate_loopdyn, state  # noqa: E402
 
 MODELS = {"rss_ppap_friction": ld.examples.rss_ppap, "five_bar": ld.examples.five_bar}
@@ -62,6 +64,13 @@ def routes(name, samples):
            "ID, 2 threads": (lambda: ld.inverse_dynamics(model, kin, independent=names, threads=2), samples),
            "RHS, 2 threads": (lambda: lib.forward_dynamics(kin.t, kin.q, kin.u, tau, ind, dep, threads=2), samples),
            "1 s of simulation": (lambda: simulate_loopdyn(model, q0, u0), 1e3)}       # µs / 1e3: ms
+    spin = cores.kernel()
+    if spin is not None:                # the control, as long a call as the ID on one thread
+        t0 = time.perf_counter()
+        out["ID"][0]()
+        n = cores.sized(spin, time.perf_counter() - t0)
+        out[KERNEL[0]] = (lambda: spin(n, 1), samples)
+        out[KERNEL[1]] = (lambda: spin(n, 2), samples)
     peer = None
     try:
         from pin_cpp import driver
@@ -99,7 +108,9 @@ FIRST = {"1 s of simulation": "1 s of simulation, first call after the batches"}
 # The thread ratios also from pairs of calls back to back, one thread then two or the other way
 # round in turn: the two routes' least may come from minutes apart, when the host ran the vCPUs
 # at other speeds (both vCPUs 0.55-0.60 µs per ID sample at one moment, 0.30 at another)
-PAIRS = {"ID": ("ID", "ID, 2 threads"), "RHS": ("RHS, the motion", "RHS, 2 threads")}
+KERNEL = ("a C kernel", "a C kernel, 2 threads")        # its times are of no unit: its ratio alone counts
+PAIRS = {"ID": ("ID", "ID, 2 threads"), "RHS": ("RHS, the motion", "RHS, 2 threads"),
+         "the machine (a C kernel)": KERNEL}
 
 
 def _time(fn, n) -> float:
@@ -113,7 +124,7 @@ def measure(name, samples, rounds) -> dict:
     """The least over ``rounds`` of each route [µs per sample; ms for the simulation], and the
     median over the rounds of each thread ratio of a pair of calls back to back (``"pairs"``)."""
     out, peer = routes(name, samples)
-    best, pairs = {}, {key: [] for key in PAIRS}
+    best, pairs = {}, {key: [] for key, (a, _) in PAIRS.items() if a in out}
     for r in range(rounds):
         for key, (fn, n) in out.items():
             for call in range(CALLS):
@@ -123,7 +134,8 @@ def measure(name, samples, rounds) -> dict:
                 if key == "1 s of simulation":
                     loop = "1 s of simulation, its compiled loop"
                     best[loop] = min(best.get(loop, np.inf), SPENT[0] / n * 1e6)
-        for key, routes_ in PAIRS.items():
+        for key in pairs:
+            routes_ = PAIRS[key]
             order = routes_ if r % 2 else routes_[::-1]
             took = {k: _time(*out[k]) for k in order}
             pairs[key].append(took[routes_[0]] / took[routes_[1]])
@@ -138,12 +150,13 @@ def measure(name, samples, rounds) -> dict:
 
 def table(figures) -> str:
     names = list(figures)
-    keys = list(dict.fromkeys(k for f in figures.values() for k in f if k != "pairs"))
+    keys = list(dict.fromkeys(k for f in figures.values() for k in f if k != "pairs" and k not in KERNEL))
     unit = {k: " [ms]" if k.startswith("1 s of simulation") else " [µs]" for k in keys}
     ratios = [("ID / Pinocchio C++ ID", "Pinocchio C++ ID", "ID"),
               ("FD: Pinocchio C++ KKT / RHS", "Pinocchio C++ KKT", "RHS, the motion"),
               ("FD: constraintDynamics / RHS", "Pinocchio C++ constraintDynamics", "RHS, the motion"),
-              ("ID: 1 / 2 threads", "ID", "ID, 2 threads"), ("RHS: 1 / 2 threads", "RHS, the motion", "RHS, 2 threads")]
+              ("ID: 1 / 2 threads", "ID", "ID, 2 threads"), ("RHS: 1 / 2 threads", "RHS, the motion", "RHS, 2 threads"),
+              ("the machine (a C kernel): 1 / 2 threads", *KERNEL)]
     paired = {key: f"{key}: 1 / 2 threads, back to back (median)" for key in PAIRS}
     width = max(map(len, [k + unit[k] for k in keys] + [r[0] for r in ratios] + list(paired.values()))) + 2
     lines = ["figure".ljust(width) + "".join(f"{n:>20}" for n in names)]
@@ -153,7 +166,7 @@ def table(figures) -> str:
         row = [figures[n].get(num, np.nan) / figures[n].get(den, np.nan) for n in names]
         lines.append(label.ljust(width) + "".join(f"{x:>19.2f}x" for x in row))
     for key, label in paired.items():
-        row = [figures[n]["pairs"][key] for n in names]
+        row = [figures[n]["pairs"].get(key, np.nan) for n in names]
         lines.append(label.ljust(width) + "".join(f"{x:>19.2f}x" for x in row))
     return "\n".join(lines)
 

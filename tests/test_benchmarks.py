@@ -40,6 +40,8 @@ def test_benchmark_quick_run(tmp_path):
     assert run.returncode == 0, run.stderr[-3000:]
     assert "SymPy CRAMER" in run.stdout and "Pinocchio" in run.stdout and "counted-flop limit" in run.stdout
     figures = json.loads(out.read_text())
+    control = [r for r in figures["threads"]["rows"] if r["algorithm"] == "C kernel"]
+    assert len(control) == 1 and control[0]["ratio_2"] > 0 and "C kernel" in run.stdout
     for name in ("five_bar", "rss_ppap"):
         fig = figures["mechanisms"][name]
         assert fig["rhs_error"] < 1e-10                          # compiled eq. (20) = NumPy eq. (20)
@@ -86,6 +88,17 @@ def test_targets_quick_run():
         values = [float(x) for x in rows[key]]
         assert len(values) == 2 and all(np.isfinite(values) & (np.array(values) > 0)), key
     assert all(float(a) > float(b) for a, b in zip(rows["IK + ID [µs]"], rows["ID [µs]"]))
+    assert all(float(x.rstrip("x")) > 0 for x in rows["the machine (a C kernel): 1 / 2 threads"]), "the control"
+
+
+def test_thread_control_kernel_splits_its_work_in_two():
+    """``benchmarks/cores.py``'s kernel on two threads does the work of one thread, halved between
+    them (so its ratio is the machine's, not a smaller job's): n rounds on two threads are n / 2
+    on one, twice, to the last bit."""
+    import cores
+    spin = cores.kernel()
+    n = cores.sized(spin, 2e-3) // 2 * 2
+    assert spin(n, 2) == 2 * spin(n // 2, 1) != spin(n, 1)
 
 
 def test_flop_count_of_printed_expressions():
