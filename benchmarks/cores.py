@@ -1,10 +1,14 @@
-"""What the machine's two cores give code that shares nothing: the control for the thread ratios.
+"""What the machine's two cores give at the moment: the controls for the thread ratios.
 
-A compiled kernel of independent floating-point multiply-adds (no memory traffic, no locks, no
-allocation; one thread, or two taking half the work each) run beside loopdyn's batched calls in
-the same rounds. On a virtual machine whose vCPUs the host shares with others, two threads of
-such a kernel reach anywhere from 1.2x to 2x of one, minute to minute: a thread ratio of
-loopdyn's means something only beside the kernel's of the same moment.
+* :func:`kernel`: a compiled kernel of independent floating-point multiply-adds (no memory
+  traffic, no locks, no allocation; one thread, or two taking half the work each).
+* :func:`twice_at_once`: a call run on two threads at once, each call its own work. For a
+  one-thread batch of loopdyn's (whose compiled part releases the GIL) that is what the machine
+  gives that very code with nothing shared: the most two threads of it can reach.
+
+On a virtual machine whose vCPUs the host shares with others, two threads of the kernel reach
+anywhere from 1.2x to 2x of one, minute to minute: a thread ratio of loopdyn's means something
+only beside the controls of the same moment (``targets.py`` runs them in the same rounds).
 
     python benchmarks/cores.py          # the kernel's ratio, 12 rounds of ~2.5 ms calls
 """
@@ -13,6 +17,7 @@ from __future__ import annotations
 import ctypes
 import sys
 import tempfile
+import threading
 import time
 from pathlib import Path
 
@@ -57,6 +62,23 @@ def kernel():
     lib = ctypes.CDLL(str(path))
     lib.ld_spin.restype, lib.ld_spin.argtypes = ctypes.c_double, [ctypes.c_long, ctypes.c_int]
     return lib.ld_spin
+
+
+def twice_at_once(fn):
+    """``fn()`` on two threads at once, each its own call; returns when both have."""
+    go = threading.Barrier(2)
+
+    def other():
+        go.wait()
+        fn()
+
+    th = threading.Thread(target=other)
+    th.start()
+    go.wait()
+    try:
+        fn()
+    finally:
+        th.join()
 
 
 def sized(spin, seconds) -> int:

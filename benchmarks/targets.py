@@ -64,8 +64,12 @@ def routes(name, samples):
            "ID, 2 threads": (lambda: ld.inverse_dynamics(model, kin, independent=names, threads=2), samples),
            "RHS, 2 threads": (lambda: lib.forward_dynamics(kin.t, kin.q, kin.u, tau, ind, dep, threads=2), samples),
            "1 s of simulation": (lambda: simulate_loopdyn(model, q0, u0), 1e3)}       # µs / 1e3: ms
+    # the controls (cores.py): the one-thread batches twice at once, each call its own work (twice
+    # the samples), and a compiled kernel as long a call as the ID on one thread
+    out["ID, twice at once"] = (lambda: cores.twice_at_once(out["ID"][0]), 2 * samples)
+    out["RHS, twice at once"] = (lambda: cores.twice_at_once(out["RHS, the motion"][0]), 2 * samples)
     spin = cores.kernel()
-    if spin is not None:                # the control, as long a call as the ID on one thread
+    if spin is not None:
         t0 = time.perf_counter()
         out["ID"][0]()
         n = cores.sized(spin, time.perf_counter() - t0)
@@ -109,7 +113,9 @@ FIRST = {"1 s of simulation": "1 s of simulation, first call after the batches"}
 # round in turn: the two routes' least may come from minutes apart, when the host ran the vCPUs
 # at other speeds (both vCPUs 0.55-0.60 µs per ID sample at one moment, 0.30 at another)
 KERNEL = ("a C kernel", "a C kernel, 2 threads")        # its times are of no unit: its ratio alone counts
+TWICE = {"ID": ("ID", "ID, twice at once"), "RHS": ("RHS, the motion", "RHS, twice at once")}
 PAIRS = {"ID": ("ID", "ID, 2 threads"), "RHS": ("RHS, the motion", "RHS, 2 threads"),
+         **{f"the machine for the {k} (its batch twice at once)": v for k, v in TWICE.items()},
          "the machine (a C kernel)": KERNEL}
 
 
@@ -150,12 +156,14 @@ def measure(name, samples, rounds) -> dict:
 
 def table(figures) -> str:
     names = list(figures)
-    keys = list(dict.fromkeys(k for f in figures.values() for k in f if k != "pairs" and k not in KERNEL))
+    controls = {*KERNEL, *(v[1] for v in TWICE.values())}
+    keys = list(dict.fromkeys(k for f in figures.values() for k in f if k != "pairs" and k not in controls))
     unit = {k: " [ms]" if k.startswith("1 s of simulation") else " [µs]" for k in keys}
     ratios = [("ID / Pinocchio C++ ID", "Pinocchio C++ ID", "ID"),
               ("FD: Pinocchio C++ KKT / RHS", "Pinocchio C++ KKT", "RHS, the motion"),
               ("FD: constraintDynamics / RHS", "Pinocchio C++ constraintDynamics", "RHS, the motion"),
               ("ID: 1 / 2 threads", "ID", "ID, 2 threads"), ("RHS: 1 / 2 threads", "RHS, the motion", "RHS, 2 threads"),
+              *((f"the machine for the {k} (its batch twice at once): 1 / 2 threads", *v) for k, v in TWICE.items()),
               ("the machine (a C kernel): 1 / 2 threads", *KERNEL)]
     paired = {key: f"{key}: 1 / 2 threads, back to back (median)" for key in PAIRS}
     width = max(map(len, [k + unit[k] for k in keys] + [r[0] for r in ratios] + list(paired.values()))) + 2

@@ -88,7 +88,9 @@ def test_targets_quick_run():
         values = [float(x) for x in rows[key]]
         assert len(values) == 2 and all(np.isfinite(values) & (np.array(values) > 0)), key
     assert all(float(a) > float(b) for a, b in zip(rows["IK + ID [µs]"], rows["ID [µs]"]))
-    assert all(float(x.rstrip("x")) > 0 for x in rows["the machine (a C kernel): 1 / 2 threads"]), "the control"
+    for control in ("the machine for the ID (its batch twice at once)", "the machine for the RHS (its batch twice at once)",
+                    "the machine (a C kernel)"):
+        assert all(float(x.rstrip("x")) > 0 for x in rows[f"{control}: 1 / 2 threads"]), control
 
 
 def test_thread_control_kernel_splits_its_work_in_two():
