@@ -73,8 +73,8 @@ def routes(name, samples):
         t0 = time.perf_counter()
         out["ID"][0]()
         n = cores.sized(spin, time.perf_counter() - t0)
-        out[KERNEL[0]] = (lambda: spin(n, 1), samples)
-        out[KERNEL[1]] = (lambda: spin(n, 2), samples)
+        out[KERNEL[0]] = (lambda: spin(n, 1), n / 1e3)          # µs per 1e3 rounds: ns per round
+        out[KERNEL[1]] = (lambda: spin(n, 2), n / 1e3)
     peer = None
     try:
         from pin_cpp import driver
@@ -112,7 +112,9 @@ FIRST = {"1 s of simulation": "1 s of simulation, first call after the batches"}
 # The thread ratios also from pairs of calls back to back, one thread then two or the other way
 # round in turn: the two routes' least may come from minutes apart, when the host ran the vCPUs
 # at other speeds (both vCPUs 0.55-0.60 µs per ID sample at one moment, 0.30 at another)
-KERNEL = ("a C kernel", "a C kernel, 2 threads")        # its times are of no unit: its ratio alone counts
+# the kernel's round on one thread tells the machine's own speed of the moment (slower modes of the
+# host slow it as they slow loopdyn and Pinocchio)
+KERNEL = ("the machine's speed: a C kernel's round of 8 multiply-adds", "a C kernel, 2 threads")
 TWICE = {"ID": ("ID", "ID, twice at once"), "RHS": ("RHS, the motion", "RHS, twice at once")}
 PAIRS = {"ID": ("ID", "ID, 2 threads"), "RHS": ("RHS, the motion", "RHS, 2 threads"),
          **{f"the machine for the {k} (its batch twice at once)": v for k, v in TWICE.items()},
@@ -156,9 +158,9 @@ def measure(name, samples, rounds) -> dict:
 
 def table(figures) -> str:
     names = list(figures)
-    controls = {*KERNEL, *(v[1] for v in TWICE.values())}
+    controls = {KERNEL[1], *(v[1] for v in TWICE.values())}
     keys = list(dict.fromkeys(k for f in figures.values() for k in f if k != "pairs" and k not in controls))
-    unit = {k: " [ms]" if k.startswith("1 s of simulation") else " [µs]" for k in keys}
+    unit = {k: " [ms]" if k.startswith("1 s of simulation") else " [ns]" if k == KERNEL[0] else " [µs]" for k in keys}
     ratios = [("ID / Pinocchio C++ ID", "Pinocchio C++ ID", "ID"),
               ("FD: Pinocchio C++ KKT / RHS", "Pinocchio C++ KKT", "RHS, the motion"),
               ("FD: constraintDynamics / RHS", "Pinocchio C++ constraintDynamics", "RHS, the motion"),
