@@ -40,6 +40,27 @@ def test_results_are_bit_for_bit_those_of_one_thread(rss):
     assert np.abs(fd[2][2] - kin[1].ud).max() < 1e-8 * max(1.0, np.abs(kin[1].ud).max())
 
 
+def test_calls_from_several_python_threads_at_once_are_those_made_one_after_the_other(rss):
+    """The compiled calls release the GIL (ctypes), so two Python threads run them at once, each
+    on two threads of its own (four on two cores): per call its own work arrays and outputs, no
+    shared state, so each result is bit for bit the same call's made alone."""
+    from concurrent.futures import ThreadPoolExecutor
+    _, model, traj, t = rss
+    kin = ld.inverse_kinematics(model, traj, t)
+    halves = [slice(0, N // 2), slice(N // 2, N)]
+    parts = [ld.inverse_kinematics(model, traj, t[h]) for h in halves]
+
+    def work(k):
+        return [ld.inverse_dynamics(model, parts[k % 2] if k % 4 < 2 else kin, threads=2).tau for _ in range(3)]
+
+    alone = [work(k) for k in range(4)]
+    with ThreadPoolExecutor(4) as pool:
+        together = list(pool.map(work, range(4)))
+    for a, b in zip(alone, together):
+        assert all(np.array_equal(x, y) for x, y in zip(a, b))
+    assert not np.array_equal(alone[0][0], alone[1][0])           # the threads did different work
+
+
 def test_the_segmented_path_is_the_continuation_of_the_reference_path(rss, monkeypatch):
     mech, model, traj, _ = rss
     t = np.linspace(0.0, 1.0, 1200)            # 4 segments
