@@ -458,20 +458,21 @@ def thread_scaling(samples, sizes):
             (w1, c1), (w2, c2) = wall_and_cpu([lambda: call(1), lambda: call(2)], 7, max(1, 2000 // N))
             rows.append(dict(algorithm=name, N=N, equal=equal, us_1=w1 / N * 1e6, us_2=w2 / N * 1e6, ratio_2=w1 / w2,
                              cpu_us_1=c1 / N * 1e6, cpu_us_2=c2 / N * 1e6, idle_estimate_2=2 * c1 / c2))
-    rows.append(_control(rows[1]["us_1"] * samples * 1e-6, samples))
+    one = next(r for r in rows if r["algorithm"] == "ID" and r["N"] == samples)
+    rows.append(_control(one["us_1"] * samples * 1e-6, samples))
     return dict(cores=cores(), load=os.getloadavg(), rows=rows)
 
 
 def _control(seconds, samples) -> dict:
-    """The thread-table row of ``cores.py``'s kernel, as long a call as ``seconds``: what the
-    machine's two cores give code that shares nothing, beside loopdyn's rows (its per-sample
-    times are of no unit)."""
-    import cores as control
-    spin = control.kernel()
+    """The thread-table row of ``machine.py``'s kernel, as long a call as ``seconds`` (the ID's
+    batch): what the machine's two cores give code that shares nothing, beside loopdyn's rows (its
+    per-sample times are those of a batch of ``samples`` as long as the ID's)."""
+    import machine
+    spin = machine.kernel()
     if spin is None:
         return dict(algorithm="C kernel", N=samples, equal=None, **dict.fromkeys(
             ("us_1", "us_2", "ratio_2", "cpu_us_1", "cpu_us_2", "idle_estimate_2"), np.nan))
-    n = control.sized(spin, seconds)
+    n = machine.sized(spin, seconds)
     (w1, c1), (w2, c2) = wall_and_cpu([lambda: spin(n, 1), lambda: spin(n, 2)], 7)
     return dict(algorithm="C kernel", N=samples, equal=None, us_1=w1 / samples * 1e6, us_2=w2 / samples * 1e6,
                 ratio_2=w1 / w2, cpu_us_1=c1 / samples * 1e6, cpu_us_2=c2 / samples * 1e6, idle_estimate_2=2 * c1 / c2)
@@ -480,7 +481,7 @@ def _control(seconds, samples) -> dict:
 def thread_table(scaling) -> str:
     lines = [f"Threads (2RSS+PPaP, {scaling['cores']} cores available, load average "
              f"{scaling['load'][0]:.2f}: the wall ratio means something on an idle machine only, beside the C "
-             f"kernel's, which shares nothing: benchmarks/cores.py)",
+             f"kernel's, which shares nothing: benchmarks/machine.py)",
              f"{'algorithm':<10}{'N':>7}{'wall us 1 thr':>15}{'2 thr':>8}{'ratio':>7}{'CPU us 1 thr':>14}{'2 thr':>8}"
              f"{'idle est.':>11}  equal bit for bit"]
     for r in scaling["rows"]:

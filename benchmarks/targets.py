@@ -6,8 +6,8 @@ For the 2RSS+PPaP (with friction, as in ``run.py``'s peer table) and the five-ba
 dynamics through ``ld.inverse_dynamics``, the IK + ID pipeline from the end-effector motion, the
 compiled right-hand side batched (one state repeated, and along the motion), 1 s of simulation
 (its first call apart; and the part of it in the compiled loop, the rest being Python), the ID
-and the RHS on two threads beside a compiled kernel that shares nothing (``cores.py``: what the
-machine's two cores give at that moment), and Pinocchio in C++ on the same samples when built
+and the RHS on two threads beside the controls of ``machine.py`` (what the machine's two cores
+give at that moment), and Pinocchio in C++ on the same samples when built
 (``pin_cpp/driver.py``). Every route runs in turn, three calls in a row, ``--rounds`` times, and
 each figure is the least of its calls: on a machine shared with others (or whose speed changes
 by itself) the least is what both the route and its peer reach, so the ratios compare like with
@@ -35,7 +35,7 @@ import loopdyn as ld  # noqa: E402
 from loopdyn.cache import cached_model  # noqa: E402
 from loopdyn.native.library import native  # noqa: E402
 from loopdyn.solve.partition import complement, default_independent  # noqa: E402
-import cores  # noqa: E402
+import machine  # noqa: E402
 from run import pinocchio_tree, simulate_loopdyn, state  # noqa: E402
 
 MODELS = {"rss_ppap_friction": ld.examples.rss_ppap, "five_bar": ld.examples.five_bar}
@@ -64,17 +64,7 @@ def routes(name, samples):
            "ID, 2 threads": (lambda: ld.inverse_dynamics(model, kin, independent=names, threads=2), samples),
            "RHS, 2 threads": (lambda: lib.forward_dynamics(kin.t, kin.q, kin.u, tau, ind, dep, threads=2), samples),
            "1 s of simulation": (lambda: simulate_loopdyn(model, q0, u0), 1e3)}       # µs / 1e3: ms
-    # the controls (cores.py): the one-thread batches twice at once, each call its own work (twice
-    # the samples), and a compiled kernel as long a call as the ID on one thread
-    out["ID, twice at once"] = (lambda: cores.twice_at_once(out["ID"][0]), 2 * samples)
-    out["RHS, twice at once"] = (lambda: cores.twice_at_once(out["RHS, the motion"][0]), 2 * samples)
-    spin = cores.kernel()
-    if spin is not None:
-        t0 = time.perf_counter()
-        out["ID"][0]()
-        n = cores.sized(spin, time.perf_counter() - t0)
-        out[KERNEL[0]] = (lambda: spin(n, 1), n / 1e3)          # µs per 1e3 rounds: ns per round
-        out[KERNEL[1]] = (lambda: spin(n, 2), n / 1e3)
+    _controls(out, samples)
     peer = None
     try:
         from pin_cpp import driver
@@ -86,6 +76,21 @@ def routes(name, samples):
         tree = [to_tree(x) for x in (kin.q, kin.u, kin.ud)]
         peer = lambda: driver.run(exe, loop.describe(), *tree, tau)  # noqa: E731
     return out, peer
+
+
+def _controls(out, samples):
+    """The controls' routes added to ``out``: each one-thread batch twice at once (twice its
+    samples, so that the ratio per sample is 2 t(one call) / t(twice at once)), and the kernel as
+    long a call as the ID on one thread."""
+    for one, twice in list(CONTROLS.values())[:2]:
+        out[twice] = (machine.TwiceAtOnce(out[one][0]), 2 * samples)
+    spin = machine.kernel()
+    if spin is not None:
+        t0 = time.perf_counter()
+        out["ID"][0]()
+        n = machine.sized(spin, time.perf_counter() - t0)
+        out[KERNEL[0]] = (lambda: spin(n, 1), n / 1e3)          # µs per 1e3 rounds: ns per round
+        out[KERNEL[1]] = (lambda: spin(n, 2), n / 1e3)
 
 
 SPENT = [0.0]          # [s] in Library.simulate since the last reset
@@ -112,13 +117,16 @@ FIRST = {"1 s of simulation": "1 s of simulation, first call after the batches"}
 # The thread ratios also from pairs of calls back to back, one thread then two or the other way
 # round in turn: the two routes' least may come from minutes apart, when the host ran the vCPUs
 # at other speeds (both vCPUs 0.55-0.60 µs per ID sample at one moment, 0.30 at another)
-# the kernel's round on one thread tells the machine's own speed of the moment (slower modes of the
-# host slow it as they slow loopdyn and Pinocchio)
-KERNEL = ("the machine's speed: a C kernel's round of 8 multiply-adds", "a C kernel, 2 threads")
-TWICE = {"ID": ("ID", "ID, twice at once"), "RHS": ("RHS, the motion", "RHS, twice at once")}
-PAIRS = {"ID": ("ID", "ID, 2 threads"), "RHS": ("RHS, the motion", "RHS, 2 threads"),
-         **{f"the machine for the {k} (its batch twice at once)": v for k, v in TWICE.items()},
-         "the machine (a C kernel)": KERNEL}
+PAIRS = {"ID": ("ID", "ID, 2 threads"), "RHS": ("RHS, the motion", "RHS, 2 threads")}
+
+# The controls (machine.py), each (one-thread route, two-thread route) under the label of its ratio
+# rows; the kernel's round on one thread also tells the machine's own speed of the moment (the
+# host's slower modes slow it as they slow loopdyn and Pinocchio)
+CONTROLS = {"the machine for the ID (its batch twice at once)": ("ID", "ID, twice at once"),
+            "the machine for the RHS (its batch twice at once)": ("RHS, the motion", "RHS, twice at once"),
+            "the machine (a C kernel)": ("the machine's speed (a C kernel's round)", "a C kernel, 2 threads")}
+KERNEL = CONTROLS["the machine (a C kernel)"]
+PAIRS |= CONTROLS
 
 
 def _time(fn, n) -> float:
@@ -158,15 +166,14 @@ def measure(name, samples, rounds) -> dict:
 
 def table(figures) -> str:
     names = list(figures)
-    controls = {KERNEL[1], *(v[1] for v in TWICE.values())}
+    controls = {two for _, two in CONTROLS.values()}
     keys = list(dict.fromkeys(k for f in figures.values() for k in f if k != "pairs" and k not in controls))
     unit = {k: " [ms]" if k.startswith("1 s of simulation") else " [ns]" if k == KERNEL[0] else " [µs]" for k in keys}
     ratios = [("ID / Pinocchio C++ ID", "Pinocchio C++ ID", "ID"),
               ("FD: Pinocchio C++ KKT / RHS", "Pinocchio C++ KKT", "RHS, the motion"),
               ("FD: constraintDynamics / RHS", "Pinocchio C++ constraintDynamics", "RHS, the motion"),
               ("ID: 1 / 2 threads", "ID", "ID, 2 threads"), ("RHS: 1 / 2 threads", "RHS, the motion", "RHS, 2 threads"),
-              *((f"the machine for the {k} (its batch twice at once): 1 / 2 threads", *v) for k, v in TWICE.items()),
-              ("the machine (a C kernel): 1 / 2 threads", *KERNEL)]
+              *((f"{label}: 1 / 2 threads", *routes_) for label, routes_ in CONTROLS.items())]
     paired = {key: f"{key}: 1 / 2 threads, back to back (median)" for key in PAIRS}
     width = max(map(len, [k + unit[k] for k in keys] + [r[0] for r in ratios] + list(paired.values()))) + 2
     lines = ["figure".ljust(width) + "".join(f"{n:>20}" for n in names)]

@@ -88,18 +88,19 @@ def test_targets_quick_run():
         values = [float(x) for x in rows[key]]
         assert len(values) == 2 and all(np.isfinite(values) & (np.array(values) > 0)), key
     assert all(float(a) > float(b) for a, b in zip(rows["IK + ID [µs]"], rows["ID [µs]"]))
-    for control in ("the machine for the ID (its batch twice at once)", "the machine for the RHS (its batch twice at once)",
-                    "the machine (a C kernel)"):
+    import targets
+    for control in targets.CONTROLS:
         assert all(float(x.rstrip("x")) > 0 for x in rows[f"{control}: 1 / 2 threads"]), control
 
 
 def test_thread_control_kernel_splits_its_work_in_two():
-    """``benchmarks/cores.py``'s kernel on two threads does the work of one thread, halved between
+    """``benchmarks/machine.py``'s kernel on two threads does the work of one thread, halved between
     them (so its ratio is the machine's, not a smaller job's): n rounds on two threads are n / 2
     on one, twice, to the last bit."""
-    import cores
-    spin = cores.kernel()
-    n = cores.sized(spin, 2e-3) // 2 * 2
+    import machine
+    spin = machine.kernel()
+    assert spin is not None, "no C compiler"
+    n = machine.sized(spin, 2e-3) // 2 * 2
     assert spin(n, 2) == 2 * spin(n // 2, 1) != spin(n, 1)
 
 

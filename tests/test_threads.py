@@ -41,17 +41,18 @@ def test_results_are_bit_for_bit_those_of_one_thread(rss):
 
 
 def test_calls_from_several_python_threads_at_once_are_those_made_one_after_the_other(rss):
-    """The compiled calls release the GIL (ctypes), so two Python threads run them at once, each
-    on two threads of its own (four on two cores): per call its own work arrays and outputs, no
-    shared state, so each result is bit for bit the same call's made alone."""
+    """The compiled calls release the GIL (ctypes), so Python threads run them at once, here four,
+    each call on two threads of its own: per call its own work arrays and outputs, no shared
+    state, so each result is bit for bit the same call's made alone (a race would show only when
+    the calls overlap, which is likely over 12 calls of 1,500-3,000 samples, not certain)."""
     from concurrent.futures import ThreadPoolExecutor
     _, model, traj, t = rss
     kin = ld.inverse_kinematics(model, traj, t)
     halves = [slice(0, N // 2), slice(N // 2, N)]
     parts = [ld.inverse_kinematics(model, traj, t[h]) for h in halves]
 
-    def work(k):
-        return [ld.inverse_dynamics(model, parts[k % 2] if k % 4 < 2 else kin, threads=2).tau for _ in range(3)]
+    def work(k):         # the two halves, and the whole on two threads and on one
+        return [ld.inverse_dynamics(model, parts[k] if k < 2 else kin, threads=2 if k < 3 else 1).tau for _ in range(3)]
 
     alone = [work(k) for k in range(4)]
     with ThreadPoolExecutor(4) as pool:
