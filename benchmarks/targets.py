@@ -82,8 +82,9 @@ def _controls(out, samples):
     """The controls' routes added to ``out``: each one-thread batch twice at once (twice its
     samples, so that the ratio per sample is 2 t(one call) / t(twice at once)), and the kernel as
     long a call as the ID on one thread."""
-    for one, twice in list(CONTROLS.values())[:2]:
-        out[twice] = (machine.TwiceAtOnce(out[one][0]), 2 * samples)
+    for one, two in CONTROLS.values():
+        if two.endswith("twice at once"):
+            out[two] = (machine.TwiceAtOnce(out[one][0]), 2 * samples)
     spin = machine.kernel()
     if spin is not None:
         t0 = time.perf_counter()
