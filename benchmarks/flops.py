@@ -110,17 +110,14 @@ def expression_flops(expr: str, pairs: dict) -> tuple:
     return flops, calls
 
 
-_TABLE = ((re.compile(r"\btr\[LD_N \+ (\d+)\]"), r"cos(_q\1)"), (re.compile(r"\btr\[(\d+)\]"), r"sin(_q\1)"))
-
-
 def generated_flops(model, group: str = "dynamics") -> tuple:
     """``(flops, transcendental calls)`` of a group's statements (sin and cos of one argument one
     call; those the group reads from ld_trig's table count as the calls that fill it)."""
+    from loopdyn.native.codegen import TABLE_READ
     flops, calls, pairs = 0, 0, {"sin": set(), "cos": set()}
     for line in group_body(model, group).splitlines():
         line = line.strip()
-        for pattern, call in _TABLE:
-            line = pattern.sub(call, line)
+        line = TABLE_READ.sub(lambda m: f"{'cos' if m.group(1) else 'sin'}(_q{m.group(2)})", line)
         if "=" not in line or line.startswith(("memset", "(void)")) or re.match(r"const real _[qup]\d+ =", line):
             continue
         f, c = expression_flops(line.split("=", 1)[1], pairs)

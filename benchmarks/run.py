@@ -455,12 +455,18 @@ def thread_scaling(samples, sizes):
                 continue
             outs = [call(T) for T in (1, 2)]
             equal = all(np.array_equal(a, b, equal_nan=True) for a, b in zip(outs[0][1:], outs[1][1:]))
-            (w1, c1), (w2, c2) = wall_and_cpu([lambda: call(1), lambda: call(2)], 7, max(1, 2000 // N))
-            rows.append(dict(algorithm=name, N=N, equal=equal, us_1=w1 / N * 1e6, us_2=w2 / N * 1e6, ratio_2=w1 / w2,
-                             cpu_us_1=c1 / N * 1e6, cpu_us_2=c2 / N * 1e6, idle_estimate_2=2 * c1 / c2))
+            rows.append(_row(name, N, equal, wall_and_cpu([lambda: call(1), lambda: call(2)], 7, max(1, 2000 // N))))
     one = next(r for r in rows if r["algorithm"] == "ID" and r["N"] == samples)
     rows.append(_control(one["us_1"] * samples * 1e-6, samples))
     return dict(cores=cores(), load=os.getloadavg(), rows=rows)
+
+
+def _row(algorithm, N, equal, timed) -> dict:
+    """A thread-table row from ``timed`` = ((wall, CPU) on one thread, (wall, CPU) on two) [s] of
+    a call over ``N`` samples."""
+    (w1, c1), (w2, c2) = timed
+    return dict(algorithm=algorithm, N=N, equal=equal, us_1=w1 / N * 1e6, us_2=w2 / N * 1e6, ratio_2=w1 / w2,
+                cpu_us_1=c1 / N * 1e6, cpu_us_2=c2 / N * 1e6, idle_estimate_2=2 * c1 / c2)
 
 
 def _control(seconds, samples) -> dict:
@@ -470,12 +476,9 @@ def _control(seconds, samples) -> dict:
     import machine
     spin = machine.kernel()
     if spin is None:
-        return dict(algorithm="C kernel", N=samples, equal=None, **dict.fromkeys(
-            ("us_1", "us_2", "ratio_2", "cpu_us_1", "cpu_us_2", "idle_estimate_2"), np.nan))
+        return _row("C kernel", samples, None, ((np.nan, np.nan), (np.nan, np.nan)))
     n = machine.sized(spin, seconds)
-    (w1, c1), (w2, c2) = wall_and_cpu([lambda: spin(n, 1), lambda: spin(n, 2)], 7)
-    return dict(algorithm="C kernel", N=samples, equal=None, us_1=w1 / samples * 1e6, us_2=w2 / samples * 1e6,
-                ratio_2=w1 / w2, cpu_us_1=c1 / samples * 1e6, cpu_us_2=c2 / samples * 1e6, idle_estimate_2=2 * c1 / c2)
+    return _row("C kernel", samples, None, wall_and_cpu([lambda: spin(n, 1), lambda: spin(n, 2)], 7))
 
 
 def thread_table(scaling) -> str:

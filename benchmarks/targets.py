@@ -115,11 +115,6 @@ def _timed(call):
 # row of its own (its Python takes 0.3-0.5 ms longer)
 CALLS = 3
 FIRST = {"1 s of simulation": "1 s of simulation, first call after the batches"}
-# The thread ratios also from pairs of calls back to back, one thread then two or the other way
-# round in turn: the two routes' least may come from minutes apart, when the host ran the vCPUs
-# at other speeds (both vCPUs 0.55-0.60 µs per ID sample at one moment, 0.30 at another)
-PAIRS = {"ID": ("ID", "ID, 2 threads"), "RHS": ("RHS, the motion", "RHS, 2 threads")}
-
 # The controls (machine.py), each (one-thread route, two-thread route) under the label of its ratio
 # rows; the kernel's round on one thread also tells the machine's own speed of the moment (the
 # host's slower modes slow it as they slow loopdyn and Pinocchio)
@@ -127,7 +122,10 @@ CONTROLS = {"the machine for the ID (its batch twice at once)": ("ID", "ID, twic
             "the machine for the RHS (its batch twice at once)": ("RHS, the motion", "RHS, twice at once"),
             "the machine (a C kernel)": ("the machine's speed (a C kernel's round)", "a C kernel, 2 threads")}
 KERNEL = CONTROLS["the machine (a C kernel)"]
-PAIRS |= CONTROLS
+# The thread ratios also from pairs of calls back to back, one thread then two or the other way
+# round in turn: the two routes' least may come from minutes apart, when the host ran the vCPUs
+# at other speeds (both vCPUs 0.55-0.60 µs per ID sample at one moment, 0.30 at another)
+PAIRS = {"ID": ("ID", "ID, 2 threads"), "RHS": ("RHS, the motion", "RHS, 2 threads"), **CONTROLS}
 
 
 def _time(fn, n) -> float:

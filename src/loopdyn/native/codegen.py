@@ -123,14 +123,15 @@ def c_function(name: str, g, args: dict) -> str:
     return "\n".join(lines + body + ["}", ""])
 
 
-_TABLE = re.compile(r"\btr\[(?:LD_N \+ )?(\d+)\]")
+# a table group's read of the table: group 1 "LD_N + " for a cosine (else a sine), group 2 the coordinate
+TABLE_READ = re.compile(r"\btr\[(LD_N \+ )?(\d+)\]")
 
 
 def trig_functions(functions: dict, n: int) -> dict:
     """``ld_trig``, the table of sines and cosines that the :data:`TABLE_GROUPS` among
     ``functions`` (name -> C text) read, each coordinate's by one sincos; and ``ld_trig_some``,
     which refreshes those of the ``count`` coordinates ``idx`` (n: the coordinates)."""
-    read = sorted({int(i) for g in TABLE_GROUPS if g in functions for i in _TABLE.findall(functions[g])})
+    read = sorted({int(i) for g in TABLE_GROUPS if g in functions for _, i in TABLE_READ.findall(functions[g])})
     # each angle read once, so that its sin and cos are one sincos (o0 might alias q)
     body = [f"    const real a{i} = q[{i}];\n    o0[{i}] = sin(a{i}), o0[LD_N + {i}] = cos(a{i});" for i in read]
     flags = ", ".join("1" if i in read else "0" for i in range(n))
